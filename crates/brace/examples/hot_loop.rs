@@ -1,5 +1,6 @@
 //! A fixed loop over one algorithm, for instruction counts under callgrind:
-//! `valgrind --tool=callgrind target/release/examples/hot_loop crba 100000`.
+//! `valgrind --tool=callgrind target/release/examples/hot_loop crba 100000 [paper-4link|arm7]`;
+//! `hot_loop run N` times N whole 10 s runs of Sec 4.1 at RK4 10 ms.
 
 use brace::algorithms::*;
 use brace::contact::{Contact, ContactLaw, Mode, Surface};
@@ -11,19 +12,33 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let which = args.next().unwrap_or_else(|| "crba".into());
     let n_calls: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100_000);
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/robots/paper-4link.urdf");
+    let robot = args.next().unwrap_or_else(|| "paper-4link".into());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/robots/{robot}.urdf"));
     let model = brace::model::load_robot(&path).expect("robot");
     let mut data = Data::new(&model);
-    let elbow = model.point("elbow").unwrap().clone();
-    let contacts = [Contact { name: "elbow".into(), body: elbow.body, point: elbow.position, surface: Surface::table(0.0), law: ContactLaw::Paper, mu: 0.1, slip_eps: 0.01 }];
+    // The paper arm's elbow, or a point on the last link of another robot.
+    let (body, point) = model.point("elbow").map_or((model.nv() - 1, brace::spatial::Vec3::new(0.1, 0.0, 0.05)), |p| (p.body, p.position));
+    let contacts = [Contact { name: "elbow".into(), body, point, surface: Surface::table(0.0), law: ContactLaw::Paper, mu: 0.1, slip_eps: 0.01 }];
     let mut cd = ConstrainedData::new(&model, 1);
     let opts = ConstrainedOptions::default();
-    let q = DVector::from_vec(vec![0.7, -1.4, 2.2, -1.5]);
-    let v = DVector::from_vec(vec![0.3, -0.6, 0.9, 0.2]);
+    let n = model.nv();
+    let q = DVector::from_fn(n, |i, _| [0.7, -1.4, 2.2, -1.5, 0.4, 1.1, -0.8][i % 7]);
+    let v = DVector::from_fn(n, |i, _| [0.3, -0.6, 0.9, 0.2, -0.5, 0.7, 0.1][i % 7]);
     let mut acc = 0.0;
+    if which == "run" || which == "simulate" {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/sec4.1-braced.toml");
+        let integ = "{ method = \"rk4\", step = 0.01 }";
+        let s = brace::study::Scenario::load(&path, &[("integrator".into(), integ.into())]).expect("scenario");
+        let t0 = std::time::Instant::now();
+        for _ in 0..n_calls {
+            acc += black_box(brace::study::run(&s).expect("run").summary.energy.efficiency);
+        }
+        println!("{which}: {acc} {:.3} ms/run", t0.elapsed().as_secs_f64() * 1e3 / n_calls as f64);
+        return;
+    }
     for k in 0..n_calls {
         let mut q = q.clone();
-        q[3] += k as f64 * 1e-9;
+        q[n - 1] += k as f64 * 1e-9;
         let q = black_box(&q);
         match which.as_str() {
             "crba" => {

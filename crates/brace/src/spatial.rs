@@ -127,6 +127,23 @@ impl std::ops::SubAssign for Force {
     }
 }
 
+/// The shape of a transform's rotation. A joint about a coordinate axis (with a placement that
+/// only translates) gives a rotation that mixes two coordinates and keeps the third, so its
+/// products need a third of the multiplications of a general 3x3 one (Featherstone's joint-axis
+/// structure). `E` always holds the full matrix; the kind only chooses how products are formed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RotKind {
+    #[default]
+    General,
+    Identity,
+    /// About the x axis: `E` mixes (y, z).
+    X,
+    /// About the y axis: `E` mixes (z, x).
+    Y,
+    /// About the z axis: `E` mixes (x, y).
+    Z,
+}
+
 /// Plucker transform from a frame A to a frame B (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
@@ -134,6 +151,8 @@ pub struct Transform {
     pub e: Mat3,
     /// B's origin in A-coordinates.
     pub r: Vec3,
+    /// What `e` is (products use its zeros); [`RotKind::General`] is always correct.
+    pub kind: RotKind,
 }
 
 impl Default for Transform {
@@ -142,55 +161,188 @@ impl Default for Transform {
     }
 }
 
+/// `E v` (`SIGN = 1`) or `E^T v` (`SIGN = -1`) for a rotation about coordinate axis `K`, whose
+/// stored matrix has `E[i][i] = c`, `E[i][j] = s` with `(i, j, K)` cyclic.
+#[inline(always)]
+fn axis_rot<const K: usize, const SIGN: i8>(e: &Mat3, v: &Vec3) -> Vec3 {
+    let (i, j) = ((K + 1) % 3, (K + 2) % 3);
+    let (c, s) = (e[(i, i)], if SIGN > 0 { e[(i, j)] } else { -e[(i, j)] });
+    let mut out = *v;
+    out[i] = c * v[i] + s * v[j];
+    out[j] = c * v[j] - s * v[i];
+    out
+}
+
+/// `E^T S E` for a symmetric `S` and a rotation about coordinate axis `K` (see [`axis_rot`]).
+#[inline(always)]
+fn axis_congruence<const K: usize>(e: &Mat3, m: &Mat3) -> Mat3 {
+    let (i, j, k) = ((K + 1) % 3, (K + 2) % 3, K);
+    let (c, s) = (e[(i, i)], e[(i, j)]);
+    // R = E^T has rows i: (c, -s), j: (s, c) on (i, j).
+    let (sii, sjj, sij, sik, sjk) = (m[(i, i)], m[(j, j)], m[(i, j)], m[(i, k)], m[(j, k)]);
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let mut out = *m;
+    out[(i, i)] = cc * sii - 2.0 * cs * sij + ss * sjj;
+    out[(j, j)] = ss * sii + 2.0 * cs * sij + cc * sjj;
+    let oij = cs * (sii - sjj) + (cc - ss) * sij;
+    out[(i, j)] = oij;
+    out[(j, i)] = oij;
+    let oik = c * sik - s * sjk;
+    let ojk = s * sik + c * sjk;
+    out[(i, k)] = oik;
+    out[(k, i)] = oik;
+    out[(j, k)] = ojk;
+    out[(k, j)] = ojk;
+    out
+}
+
+/// `E^T B E` for a general `B` and a rotation about coordinate axis `K`.
+#[inline(always)]
+fn axis_similarity<const K: usize>(e: &Mat3, b: &Mat3) -> Mat3 {
+    let (i, j) = ((K + 1) % 3, (K + 2) % 3);
+    let (c, s) = (e[(i, i)], e[(i, j)]);
+    let mut t = *b;
+    // Rows: T = R B.
+    for col in 0..3 {
+        let (bi, bj) = (b[(i, col)], b[(j, col)]);
+        t[(i, col)] = c * bi - s * bj;
+        t[(j, col)] = s * bi + c * bj;
+    }
+    // Columns: T R^T.
+    let mut out = t;
+    for row in 0..3 {
+        let (ti, tj) = (t[(row, i)], t[(row, j)]);
+        out[(row, i)] = c * ti - s * tj;
+        out[(row, j)] = s * ti + c * tj;
+    }
+    out
+}
+
 impl Transform {
     pub const IDENTITY: Transform = Transform {
         e: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
         r: Vec3::new(0.0, 0.0, 0.0),
+        kind: RotKind::Identity,
     };
 
     /// Frame B placed in A at `r` (A-coordinates) with its axes `rot` (columns are B's axes in A),
     /// the URDF convention of a joint origin.
     pub fn from_placement(rot: Mat3, r: Vec3) -> Self {
-        Transform { e: rot.transpose(), r }
+        let kind = if rot == Mat3::identity() { RotKind::Identity } else { RotKind::General };
+        Transform { e: rot.transpose(), r, kind }
+    }
+
+    /// `E v`: a vector from A- to B-coordinates.
+    #[inline(always)]
+    pub fn rotate(&self, v: &Vec3) -> Vec3 {
+        match self.kind {
+            RotKind::General => self.e * v,
+            RotKind::Identity => *v,
+            RotKind::X => axis_rot::<0, 1>(&self.e, v),
+            RotKind::Y => axis_rot::<1, 1>(&self.e, v),
+            RotKind::Z => axis_rot::<2, 1>(&self.e, v),
+        }
+    }
+
+    /// `E^T v`: a vector from B- to A-coordinates.
+    #[inline(always)]
+    pub fn rotate_back(&self, v: &Vec3) -> Vec3 {
+        match self.kind {
+            RotKind::General => self.e.tr_mul(v),
+            RotKind::Identity => *v,
+            RotKind::X => axis_rot::<0, -1>(&self.e, v),
+            RotKind::Y => axis_rot::<1, -1>(&self.e, v),
+            RotKind::Z => axis_rot::<2, -1>(&self.e, v),
+        }
+    }
+
+    /// `E^T S E` for a symmetric `S` given in B: the same tensor in A's orientation.
+    #[inline]
+    pub fn rotate_back_sym(&self, s: &Mat3) -> Mat3 {
+        match self.kind {
+            RotKind::General => congruence_sym(&self.e, s),
+            RotKind::Identity => *s,
+            RotKind::X => axis_congruence::<0>(&self.e, s),
+            RotKind::Y => axis_congruence::<1>(&self.e, s),
+            RotKind::Z => axis_congruence::<2>(&self.e, s),
+        }
+    }
+
+    /// `E^T B E` for any `B` given in B: the same linear map in A's orientation.
+    #[inline]
+    pub fn rotate_back_mat(&self, b: &Mat3) -> Mat3 {
+        match self.kind {
+            RotKind::General => self.e.transpose() * b * self.e,
+            RotKind::Identity => *b,
+            RotKind::X => axis_similarity::<0>(&self.e, b),
+            RotKind::Y => axis_similarity::<1>(&self.e, b),
+            RotKind::Z => axis_similarity::<2>(&self.e, b),
+        }
+    }
+
+    /// `O E^T` for a rotation `O` (columns: A's axes in the world): B's axes in the world.
+    #[inline]
+    pub fn world_rotation(&self, o: &Mat3) -> Mat3 {
+        let axis = |k: usize| {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let (c, s) = (self.e[(i, i)], self.e[(i, j)]);
+            let mut out = *o;
+            let (oi, oj) = (o.column(i).into_owned(), o.column(j).into_owned());
+            out.set_column(i, &(oi * c + oj * s));
+            out.set_column(j, &(oj * c - oi * s));
+            out
+        };
+        match self.kind {
+            RotKind::General => o * self.e.transpose(),
+            RotKind::Identity => *o,
+            RotKind::X => axis(0),
+            RotKind::Y => axis(1),
+            RotKind::Z => axis(2),
+        }
     }
 
     /// `X m`: motion from A- to B-coordinates.
     #[inline]
     pub fn apply_motion(&self, m: &Motion) -> Motion {
-        Motion { w: self.e * m.w, v: self.e * (m.v - self.r.cross(&m.w)) }
+        Motion { w: self.rotate(&m.w), v: self.rotate(&(m.v - self.r.cross(&m.w))) }
     }
 
     /// `X^-1 m`: motion from B- to A-coordinates.
     #[inline]
     pub fn inv_apply_motion(&self, m: &Motion) -> Motion {
-        let w = self.e.tr_mul(&m.w);
-        Motion { w, v: self.e.tr_mul(&m.v) + self.r.cross(&w) }
+        let w = self.rotate_back(&m.w);
+        Motion { w, v: self.rotate_back(&m.v) + self.r.cross(&w) }
     }
 
     /// `X^T f`: force from B- to A-coordinates.
     #[inline]
     pub fn inv_apply_force(&self, f: &Force) -> Force {
-        let ff = self.e.tr_mul(&f.f);
-        Force { n: self.e.tr_mul(&f.n) + self.r.cross(&ff), f: ff }
+        let ff = self.rotate_back(&f.f);
+        Force { n: self.rotate_back(&f.n) + self.r.cross(&ff), f: ff }
     }
 
     /// `X^-T f`: force from A- to B-coordinates.
     #[inline]
     pub fn apply_force(&self, f: &Force) -> Force {
-        Force { n: self.e * (f.n - self.r.cross(&f.f)), f: self.e * f.f }
+        Force { n: self.rotate(&(f.n - self.r.cross(&f.f))), f: self.rotate(&f.f) }
     }
 
     /// `self * other`: if `other` maps A to B and `self` maps B to C, the result maps A to C.
     #[inline]
     pub fn compose(&self, other: &Transform) -> Transform {
-        Transform { e: self.e * other.e, r: other.r + other.e.tr_mul(&self.r) }
+        let r = other.r + other.rotate_back(&self.r);
+        match (self.kind, other.kind) {
+            (RotKind::Identity, _) => Transform { e: other.e, r, kind: other.kind },
+            (_, RotKind::Identity) => Transform { e: self.e, r, kind: self.kind },
+            _ => Transform { e: self.e * other.e, r, kind: RotKind::General },
+        }
     }
 
     /// `X^T I X`: the inertia `ib` given in B-coordinates, in A-coordinates.
     pub fn inv_apply_inertia(&self, ib: &Inertia) -> Inertia {
         // Rotate to A's orientation (origin still at B's), then shift the origin by -r.
-        let h_rot = self.e.tr_mul(&ib.h);
-        let i_rot = congruence_sym(&self.e, &ib.i_o);
+        let h_rot = self.rotate_back(&ib.h);
+        let i_rot = self.rotate_back_sym(&ib.i_o);
         // Parallel-axis shift by r, written with first moments: I_A = I' - [r][h'] - [h_A][r].
         let h_new = h_rot + self.r * ib.m;
         // With [a][b] = b a^T - (a . b) 1: I_A = I' - h' r^T - r h_A^T + (r . h' + r . h_A) 1.
@@ -310,18 +462,49 @@ impl ArticulatedInertia {
 
     /// `X^T IA X` with X mapping A to B: the inertia given in B, in A-coordinates.
     pub fn inv_transform(&self, x: &Transform) -> ArticulatedInertia {
-        // Rotate: blocks E^T . E
-        let et = x.e.transpose();
-        let a = et * self.a * x.e;
-        let b = et * self.b * x.e;
-        let c = et * self.c * x.e;
-        // Translate: T^T [A B; B^T C] T with T = xlt(r) = [1 0; -rx 1].
-        let rx = skew(&x.r);
-        let b_new = b + rx * c;
-        let bt = b.transpose();
-        let a_new = a - b * rx + rx * bt - rx * c * rx;
-        ArticulatedInertia { a: a_new, b: b_new, c }
+        // Rotate: blocks E^T . E (a and c are symmetric).
+        let a = x.rotate_back_sym(&self.a);
+        let b = x.rotate_back_mat(&self.b);
+        let c = x.rotate_back_sym(&self.c);
+        // Translate: T^T [A B; B^T C] T with T = xlt(r) = [1 0; -rx 1]:
+        // B' = B + rx C, A' = A - B rx + rx B^T - rx C rx = A - P - P^T - rx C rx with P = B rx.
+        let r = &x.r;
+        let rc = skew_mul(r, &c);
+        let p = mul_skew(&b, r);
+        let q = mul_skew(&rc, r);
+        let mut a_new = a;
+        for i in 0..3 {
+            for j in i..3 {
+                let v = a[(i, j)] - p[(i, j)] - p[(j, i)] - q[(i, j)];
+                a_new[(i, j)] = v;
+                a_new[(j, i)] = v;
+            }
+        }
+        ArticulatedInertia { a: a_new, b: b + rc, c }
     }
+}
+
+/// `[r]x M`: the cross product of `r` with every column of `M`.
+#[inline]
+fn skew_mul(r: &Vec3, m: &Mat3) -> Mat3 {
+    let mut out = Mat3::zeros();
+    for k in 0..3 {
+        out.set_column(k, &r.cross(&m.column(k).into_owned()));
+    }
+    out
+}
+
+/// `M [r]x`: every row of `M` crossed with `r` (row `m^T [r]x = (m x r)^T`).
+#[inline]
+fn mul_skew(m: &Mat3, r: &Vec3) -> Mat3 {
+    let mut out = Mat3::zeros();
+    for k in 0..3 {
+        let row = Vec3::new(m[(k, 0)], m[(k, 1)], m[(k, 2)]).cross(r);
+        out[(k, 0)] = row.x;
+        out[(k, 1)] = row.y;
+        out[(k, 2)] = row.z;
+    }
+    out
 }
 
 impl std::ops::AddAssign for ArticulatedInertia {
@@ -384,5 +567,73 @@ mod tests {
         let fa = aa.mul_motion(&va);
         let fr = ia.mul_motion(&va);
         assert!((fa.n - fr.n).norm() < 1e-12 && (fa.f - fr.f).norm() < 1e-12);
+    }
+
+    /// A rotation about each coordinate axis, as a joint makes it, with its kind.
+    fn axis_transforms() -> Vec<Transform> {
+        let r = Vec3::new(0.3, -0.2, 0.45);
+        [(Vec3::x(), RotKind::X), (Vec3::y(), RotKind::Y), (Vec3::z(), RotKind::Z), (-Vec3::z(), RotKind::Z)]
+            .into_iter()
+            .flat_map(|(axis, kind)| {
+                [0.0, 0.7, -2.9].map(|q| {
+                    let m = Transform::from_placement(axis_angle(&axis, q), r);
+                    Transform { kind, ..m }
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn axis_kinds_give_the_products_of_the_general_matrix() {
+        let m = sample_motion();
+        let f = Force { n: Vec3::new(0.4, 0.2, -1.0), f: Vec3::new(-0.3, 2.0, 0.7) };
+        let sym = Mat3::new(0.3, 0.01, 0.02, 0.01, 0.4, -0.03, 0.02, -0.03, 0.5);
+        let general = Mat3::new(0.3, -0.7, 0.2, 0.11, 0.4, -0.03, 0.9, -0.5, 0.5);
+        let ib = Inertia::from_com(2.0, Vec3::new(0.1, 0.2, -0.3), sym);
+        let ia = ArticulatedInertia { a: sym * 2.0, b: general, c: sym + Mat3::identity() };
+        let close = |a: &Mat3, b: &Mat3| (a - b).norm() < 1e-14;
+        for x in axis_transforms() {
+            let g = Transform { kind: RotKind::General, ..x };
+            let v = Vec3::new(0.5, -1.5, 2.5);
+            assert!((x.rotate(&v) - g.e * v).norm() < 1e-14, "{:?}", x.kind);
+            assert!((x.rotate_back(&v) - g.e.tr_mul(&v)).norm() < 1e-14);
+            assert!(close(&x.rotate_back_sym(&sym), &(g.e.transpose() * sym * g.e)));
+            assert!(close(&x.rotate_back_mat(&general), &(g.e.transpose() * general * g.e)));
+            let o = rpy(0.2, 0.5, -0.4);
+            assert!(close(&x.world_rotation(&o), &(o * g.e.transpose())));
+            let (a, b) = (x.apply_motion(&m), g.apply_motion(&m));
+            assert!((a.w - b.w).norm() < 1e-14 && (a.v - b.v).norm() < 1e-14);
+            let (a, b) = (x.inv_apply_force(&f), g.inv_apply_force(&f));
+            assert!((a.n - b.n).norm() < 1e-14 && (a.f - b.f).norm() < 1e-14);
+            let (a, b) = (x.inv_apply_inertia(&ib), g.inv_apply_inertia(&ib));
+            assert!(close(&a.i_o, &b.i_o) && (a.h - b.h).norm() < 1e-14);
+            let (a, b) = (ia.inv_transform(&x), ia.inv_transform(&g));
+            assert!(close(&a.a, &b.a) && close(&a.b, &b.b) && close(&a.c, &b.c));
+            let c = x.compose(&sample_transform());
+            let d = g.compose(&sample_transform());
+            assert!(close(&c.e, &d.e) && (c.r - d.r).norm() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn articulated_transform_is_the_dense_congruence() {
+        // X^T IA X with the 6x6 matrices written out.
+        let x = sample_transform();
+        let sym = Mat3::new(0.3, 0.01, 0.02, 0.01, 0.4, -0.03, 0.02, -0.03, 0.5);
+        let ia = ArticulatedInertia { a: sym * 2.0, b: Mat3::new(0.3, -0.7, 0.2, 0.11, 0.4, -0.03, 0.9, -0.5, 0.5), c: sym + Mat3::identity() };
+        let mut big = nalgebra::Matrix6::<f64>::zeros();
+        big.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
+        big.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
+        big.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
+        big.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
+        let mut xm = nalgebra::Matrix6::<f64>::zeros();
+        xm.fixed_view_mut::<3, 3>(0, 0).copy_from(&x.e);
+        xm.fixed_view_mut::<3, 3>(3, 3).copy_from(&x.e);
+        xm.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-x.e * skew(&x.r)));
+        let want = xm.transpose() * big * xm;
+        let got = ia.inv_transform(&x);
+        assert!((want.fixed_view::<3, 3>(0, 0) - got.a).norm() < 1e-13);
+        assert!((want.fixed_view::<3, 3>(0, 3) - got.b).norm() < 1e-13);
+        assert!((want.fixed_view::<3, 3>(3, 3) - got.c).norm() < 1e-13);
     }
 }

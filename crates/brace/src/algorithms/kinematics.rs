@@ -2,7 +2,7 @@
 //! `J-dot q-dot` of any point fixed on a body.
 
 use crate::model::{Data, Model};
-use crate::spatial::{Motion, Vec3};
+use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::DVector;
 
 /// Joint transforms `X_up` only: all that RNEA, CRBA and ABA need.
@@ -11,7 +11,7 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
         let xj = joint.joint_transform(q[i]);
         // Most placements are pure translations: then X_J X_tree keeps X_J's rotation.
         data.xup[i] = if data.placement_is_translation[i] {
-            crate::spatial::Transform { e: xj.e, r: joint.placement.r + xj.r }
+            crate::spatial::Transform { e: xj.e, r: joint.placement.r + xj.r, kind: xj.kind }
         } else {
             xj.compose(&joint.placement)
         };
@@ -24,9 +24,9 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     for i in 0..model.nv() {
         let xup = &data.xup[i];
         let (rot, pos) = if i == 0 {
-            (xup.e.transpose(), xup.r)
+            (xup.world_rotation(&Mat3::identity()), xup.r)
         } else {
-            (data.o_rot[i - 1] * xup.e.transpose(), data.o_pos[i - 1] + data.o_rot[i - 1] * xup.r)
+            (xup.world_rotation(&data.o_rot[i - 1]), data.o_pos[i - 1] + data.o_rot[i - 1] * xup.r)
         };
         data.o_rot[i] = rot;
         data.o_pos[i] = pos;

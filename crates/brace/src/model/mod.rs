@@ -11,7 +11,7 @@ mod urdf;
 pub use file::{load_robot, parse_robot_toml};
 pub use urdf::{parse_sidecar, parse_urdf, Sidecar};
 
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Transform, Vec3};
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, RotKind, Transform, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3xX};
 use thiserror::Error;
 
@@ -62,21 +62,21 @@ impl Joint {
         match self.kind {
             JointKind::Revolute => {
                 let a = &self.axis;
-                let e = if a.x == 0.0 && a.y == 0.0 {
+                let (e, kind) = if a.x == 0.0 && a.y == 0.0 {
                     let (s, c) = (q * a.z).sin_cos();
-                    Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+                    (Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0), RotKind::Z)
                 } else if a.y == 0.0 && a.z == 0.0 {
                     let (s, c) = (q * a.x).sin_cos();
-                    Mat3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
+                    (Mat3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c), RotKind::X)
                 } else if a.x == 0.0 && a.z == 0.0 {
                     let (s, c) = (q * a.y).sin_cos();
-                    Mat3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
+                    (Mat3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c), RotKind::Y)
                 } else {
-                    crate::spatial::axis_angle(a, q).transpose()
+                    (crate::spatial::axis_angle(a, q).transpose(), RotKind::General)
                 };
-                Transform { e, r: Vec3::zeros() }
+                Transform { e, r: Vec3::zeros(), kind }
             }
-            JointKind::Prismatic => Transform { e: Mat3::identity(), r: self.axis * q },
+            JointKind::Prismatic => Transform { e: Mat3::identity(), r: self.axis * q, kind: RotKind::Identity },
         }
     }
 }
@@ -212,6 +212,11 @@ impl Model {
                 return Err(bad(format!("points[{k}] ({}).xyz", p.name), "is not finite".into()));
             }
         }
+        // The placement's rotation kind follows its matrix, whoever built it.
+        let mut joints = joints;
+        for j in &mut joints {
+            j.placement.kind = if j.placement.e == Mat3::identity() { RotKind::Identity } else { RotKind::General };
+        }
         let n = joints.len();
         let jm = DVector::from_iterator(n, motors.iter().map(|m| m.map_or(0.0, |m| m.jm())));
         let damping_total = DVector::from_iterator(
@@ -342,7 +347,7 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let n = model.nv();
         Data {
-            placement_is_translation: model.joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
+            placement_is_translation: model.joints.iter().map(|j| j.placement.kind == RotKind::Identity).collect(),
             xup: vec![Transform::IDENTITY; n],
             o_rot: vec![Mat3::identity(); n],
             o_pos: vec![Vec3::zeros(); n],
