@@ -3,6 +3,26 @@
 
 use nalgebra::{DMatrix, DVector};
 
+/// `with_size!(n, f, args...)` calls `f(n, args...)` with `n` a compile-time constant for
+/// `n <= 8`, so that `f`'s loops over joints unroll, and with the run-time `n` above. `f` must be
+/// `#[inline(always)]` for the constant to reach its loops.
+macro_rules! with_size {
+    ($n:expr, $f:ident $(, $arg:expr)* $(,)?) => {
+        match $n {
+            1 => $f(1, $($arg),*),
+            2 => $f(2, $($arg),*),
+            3 => $f(3, $($arg),*),
+            4 => $f(4, $($arg),*),
+            5 => $f(5, $($arg),*),
+            6 => $f(6, $($arg),*),
+            7 => $f(7, $($arg),*),
+            8 => $f(8, $($arg),*),
+            n => $f(n, $($arg),*),
+        }
+    };
+}
+pub(crate) use with_size;
+
 /// LU with partial pivoting of the leading `n x n` block of `a`, in place (`perm` records the row
 /// swaps). Returns `Err(pivot)` with the smallest pivot magnitude when the matrix is singular to
 /// working precision (relative to its largest entry).
@@ -62,45 +82,94 @@ pub fn lu_solve(a: &DMatrix<f64>, perm: &[usize], n: usize, b: &mut DVector<f64>
 }
 
 /// Cholesky `A = L L^T` of the leading `n x n` block, in place (lower triangle). `Err(i)` when
-/// the matrix is not positive definite at row `i`.
+/// the matrix is not positive definite at row `i`. Sizes up to 8 run a copy of the loops
+/// specialised to the size (unrolled by the compiler); the loops of a robot's few joints are
+/// otherwise mostly loop overhead.
 pub fn cholesky_factor(a: &mut DMatrix<f64>, n: usize) -> Result<(), usize> {
+    let ld = a.nrows();
+    let a = a.as_mut_slice();
+    match n {
+        1 => chol_factor::<1>(a, ld),
+        2 => chol_factor::<2>(a, ld),
+        3 => chol_factor::<3>(a, ld),
+        4 => chol_factor::<4>(a, ld),
+        5 => chol_factor::<5>(a, ld),
+        6 => chol_factor::<6>(a, ld),
+        7 => chol_factor::<7>(a, ld),
+        8 => chol_factor::<8>(a, ld),
+        _ => chol_factor_n(a, ld, n),
+    }
+}
+
+/// Solve `A x = b` in place with the factor of [`cholesky_factor`]; `b` holds the first `n`
+/// entries of the right-hand side.
+pub fn cholesky_solve(l: &DMatrix<f64>, n: usize, b: &mut [f64]) {
+    let ld = l.nrows();
+    let l = l.as_slice();
+    match n {
+        1 => chol_solve::<1>(l, ld, b),
+        2 => chol_solve::<2>(l, ld, b),
+        3 => chol_solve::<3>(l, ld, b),
+        4 => chol_solve::<4>(l, ld, b),
+        5 => chol_solve::<5>(l, ld, b),
+        6 => chol_solve::<6>(l, ld, b),
+        7 => chol_solve::<7>(l, ld, b),
+        8 => chol_solve::<8>(l, ld, b),
+        _ => chol_solve_n(l, ld, n, b),
+    }
+}
+
+#[inline(always)]
+fn chol_factor_n(a: &mut [f64], ld: usize, n: usize) -> Result<(), usize> {
+    // Element (i, j) of the column-major block is a[j * ld + i].
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = a[j * ld + j];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            d -= a[k * ld + j] * a[k * ld + j];
         }
         if !(d > 0.0) {
             return Err(j);
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        a[j * ld + j] = d;
+        let inv = 1.0 / d;
         for i in j + 1..n {
-            let mut s = a[(i, j)];
+            let mut s = a[j * ld + i];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= a[k * ld + i] * a[k * ld + j];
             }
-            a[(i, j)] = s / d;
+            a[j * ld + i] = s * inv;
         }
     }
     Ok(())
 }
 
-/// Solve `A x = b` in place with the factor of [`cholesky_factor`].
-pub fn cholesky_solve(l: &DMatrix<f64>, n: usize, b: &mut DVector<f64>) {
+#[inline(always)]
+fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64]) {
+    // L y = b.
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= l[(i, k)] * b[k];
+            s -= l[k * ld + i] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / l[i * ld + i];
     }
+    // L^T x = y.
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
+            s -= l[i * ld + k] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / l[i * ld + i];
     }
+}
+
+fn chol_factor<const N: usize>(a: &mut [f64], ld: usize) -> Result<(), usize> {
+    chol_factor_n(a, ld, N)
+}
+
+fn chol_solve<const N: usize>(l: &[f64], ld: usize, b: &mut [f64]) {
+    chol_solve_n(l, ld, N, b)
 }
 
 #[cfg(test)]
@@ -121,7 +190,7 @@ mod tests {
         let mut l = a0.clone();
         cholesky_factor(&mut l, 3).unwrap();
         let mut b = b0.clone();
-        cholesky_solve(&l, 3, &mut b);
+        cholesky_solve(&l, 3, b.as_mut_slice());
         assert!((b - &x).norm() < 1e-14);
     }
 
@@ -135,5 +204,31 @@ mod tests {
         assert_eq!(b.as_slice(), &[3.0, 2.0]);
         let mut s = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
         assert!(lu_factor(&mut s, &mut perm, 2).is_err());
+    }
+
+    #[test]
+    fn cholesky_of_every_specialised_size_and_beyond_matches_nalgebra() {
+        for n in 1..=10 {
+            // A well-conditioned SPD matrix in a larger buffer (leading block, as the solvers use).
+            let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1 - 0.2);
+            let spd = &b * b.transpose() + DMatrix::identity(n, n) * (1.0 + n as f64);
+            let mut a = DMatrix::zeros(n + 2, n + 2);
+            a.view_mut((0, 0), (n, n)).copy_from(&spd);
+            cholesky_factor(&mut a, n).unwrap();
+            let want = spd.clone().cholesky().unwrap().l();
+            for i in 0..n {
+                for j in 0..=i {
+                    assert!((a[(i, j)] - want[(i, j)]).abs() < 1e-13, "n = {n}, L[{i}][{j}]");
+                }
+            }
+            let x: Vec<f64> = (0..n).map(|k| k as f64 - 1.5).collect();
+            let mut rhs: Vec<f64> = (0..n).map(|i| (0..n).map(|j| spd[(i, j)] * x[j]).sum()).collect();
+            cholesky_solve(&a, n, &mut rhs);
+            for k in 0..n {
+                assert!((rhs[k] - x[k]).abs() < 1e-12, "n = {n}, x[{k}]");
+            }
+            let mut neg = -spd.clone();
+            assert_eq!(cholesky_factor(&mut neg, n), Err(0));
+        }
     }
 }

@@ -145,7 +145,6 @@ pub struct ConstrainedData {
     kkt: DMatrix<f64>,
     kkt_rhs: DVector<f64>,
     perm: Vec<usize>,
-    tmp: DVector<f64>,
 }
 
 impl ConstrainedData {
@@ -177,7 +176,6 @@ impl ConstrainedData {
             kkt: DMatrix::zeros(big, big),
             kkt_rhs: DVector::zeros(big),
             perm: vec![0; big],
-            tmp: DVector::zeros(n.max(mmax)),
         }
     }
 
@@ -488,17 +486,11 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
     cholesky_factor(&mut cd.chol, n).map_err(|row| DynamicsError::MassNotPositive { row })?;
     // z = A^-1 rhs into qdd; Y = A^-1 G.
     cd.qdd.copy_from(&cd.rhs);
-    cholesky_solve(&cd.chol, n, &mut cd.qdd);
+    cholesky_solve(&cd.chol, n, cd.qdd.as_mut_slice());
     for r in 0..m {
-        for k in 0..n {
-            cd.tmp[k] = cd.cols[(k, r)];
-        }
-        let mut col = std::mem::take(&mut cd.tmp);
-        cholesky_solve(&cd.chol, n, &mut col);
-        for k in 0..n {
-            cd.y[(k, r)] = col[k];
-        }
-        cd.tmp = col;
+        let mut y = cd.y.column_mut(r);
+        y.copy_from(&cd.cols.column(r));
+        cholesky_solve(&cd.chol, n, y.as_mut_slice());
     }
     if m == 0 {
         return Ok(());

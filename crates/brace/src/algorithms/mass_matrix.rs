@@ -42,22 +42,28 @@ pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
 
 /// CRBA over the transforms already in `data`.
 pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    let n = model.nv();
+    crate::linalg::with_size!(model.nv(), crba_passes, model, data)
+}
+
+#[inline(always)]
+fn crba_passes(n: usize, model: &Model, data: &mut Data) {
+    let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
+    let (xup, s, ic) = (&data.xup[..n], &data.s[..n], &mut data.ic[..n]);
     for i in 0..n {
-        data.ic[i] = model.bodies[i].inertia;
+        ic[i] = model.bodies[i].inertia;
     }
     for i in (1..n).rev() {
-        let ic = data.xup[i].inv_apply_inertia(&data.ic[i]);
-        data.ic[i - 1] = data.ic[i - 1] + ic;
+        let up = xup[i].inv_apply_inertia(&ic[i]);
+        ic[i - 1] = ic[i - 1] + up;
     }
     for i in 0..n {
-        let mut f = data.ic[i].mul_motion(&data.s[i]);
-        data.mass[(i, i)] = data.s[i].dot(&f);
+        let mut f = ic[i].mul_motion(&s[i]);
+        mass[i * ld + i] = s[i].dot(&f);
         for j in (0..i).rev() {
-            f = data.xup[j + 1].inv_apply_force(&f);
-            let mij = data.s[j].dot(&f);
-            data.mass[(i, j)] = mij;
-            data.mass[(j, i)] = mij;
+            f = xup[j + 1].inv_apply_force(&f);
+            let mij = s[j].dot(&f);
+            mass[i * ld + j] = mij;
+            mass[j * ld + i] = mij;
         }
     }
 }
