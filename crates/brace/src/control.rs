@@ -10,6 +10,24 @@ use nalgebra::DVector;
 pub trait Controller {
     fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, i: &DVector<f64>, u: &mut DVector<f64>);
 
+    /// [`Controller::input`] with the kinematics of `(q, q-dot)` already in `kin` (body poses,
+    /// velocities and bias accelerations, as [`crate::algorithms::update_kinematics`] leaves
+    /// them). The simulator calls this, so a controller can reuse the dynamics' kinematics; the
+    /// default ignores them. Must give the same inputs as `input`.
+    #[allow(clippy::too_many_arguments)]
+    fn input_with_kinematics(
+        &mut self,
+        model: &Model,
+        t: f64,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        i: &DVector<f64>,
+        _kin: &crate::model::Data,
+        u: &mut DVector<f64>,
+    ) {
+        self.input(model, t, q, qd, i, u)
+    }
+
     /// The hand position the controller aims at, for the tracking error of paper Eq (33).
     fn hand_target(&self, _t: f64) -> Option<Vec3> {
         None
@@ -96,14 +114,9 @@ impl PdVoltage {
     }
 }
 
-impl Controller for PdVoltage {
-    fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, _i: &DVector<f64>, u: &mut DVector<f64>) {
-        let target = self.path.sample(t);
-        self.last_target = (t, target.pos);
-        let r = match self.reading {
-            Eq34Reading::Measured => self.ik.desired(model, &mut self.data, q.as_slice(), qd.as_slice(), &target, &mut self.desired),
-            Eq34Reading::Nominal => self.ik.desired_nominal(model, &mut self.data, &target, &mut self.desired),
-        };
+impl PdVoltage {
+    /// Eq (31) from the desired joints of this call.
+    fn voltages(&self, r: Result<(), String>, q: &DVector<f64>, qd: &DVector<f64>, u: &mut DVector<f64>) {
         if r.is_err() {
             // Only a non-finite state gets here; the integrator reports it with the time.
             u.fill(f64::NAN);
@@ -113,6 +126,39 @@ impl Controller for PdVoltage {
             let v = self.kp[k] * (self.desired.q[k] - q[k]) + self.kd[k] * (self.desired.qd[k] - qd[k]);
             u[k] = v.clamp(-self.limits[k], self.limits[k]);
         }
+    }
+}
+
+impl Controller for PdVoltage {
+    fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, _i: &DVector<f64>, u: &mut DVector<f64>) {
+        let target = self.path.sample(t);
+        self.last_target = (t, target.pos);
+        let r = match self.reading {
+            Eq34Reading::Measured => self.ik.desired(model, &mut self.data, q.as_slice(), qd.as_slice(), &target, &mut self.desired),
+            Eq34Reading::Nominal => self.ik.desired_nominal(model, &mut self.data, &target, &mut self.desired),
+        };
+        self.voltages(r, q, qd, u);
+    }
+
+    fn input_with_kinematics(
+        &mut self,
+        model: &Model,
+        t: f64,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        i: &DVector<f64>,
+        kin: &crate::model::Data,
+        u: &mut DVector<f64>,
+    ) {
+        if self.reading == Eq34Reading::Measured {
+            let target = self.path.sample(t);
+            if let Some(r) = self.ik.desired_from_kinematics(model, kin, &target, &mut self.desired) {
+                self.last_target = (t, target.pos);
+                self.voltages(r, q, qd, u);
+                return;
+            }
+        }
+        self.input(model, t, q, qd, i, u)
     }
 
     fn hand_target(&self, t: f64) -> Option<Vec3> {

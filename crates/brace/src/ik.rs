@@ -223,6 +223,34 @@ pub struct SubChainIk {
     /// Width (m) of the band inside the workspace boundary where the target is pulled in
     /// smoothly (0: a hard clamp). See [`soften`].
     soft_band: f64,
+    /// The base of the free pair at `q(0)` and at rest (the nominal reading's), once computed.
+    nominal_base: Option<PlanarBase>,
+}
+
+/// Where the free planar pair of joints `k, k + 1` starts: the origin of joint `k` and its
+/// velocity (world), and the absolute in-plane angle `alpha` that link `k` has at `q_k = 0`, with
+/// its rate. None of these depends on the free joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PlanarBase {
+    base: Vec3,
+    base_vel: Vec3,
+    alpha: f64,
+    alpha_dot: f64,
+}
+
+impl PlanarBase {
+    /// From body poses and velocities in `kin` ([`update_kinematics`]) at any values of the free
+    /// joints: the origin of body `k` and its velocity do not move with joint `k`, and link `k`'s
+    /// reference direction is body `k - 1`'s rotation composed with joint `k`'s placement.
+    fn from_kinematics(model: &Model, kin: &Data, k: usize) -> PlanarBase {
+        let base = kin.o_pos[k];
+        let base_vel = point_velocity(kin, k, &Vec3::zeros());
+        let (parent_rot, alpha_dot) =
+            if k == 0 { (Mat3::identity(), 0.0) } else { (kin.o_rot[k - 1], (kin.o_rot[k - 1] * kin.v[k - 1].w).z) };
+        let rot_k0 = model.joints[k].placement.world_rotation(&parent_rot);
+        let a = rot_k0 * model.joints[k + 1].placement.r;
+        PlanarBase { base, base_vel, alpha: a.y.atan2(a.x), alpha_dot }
+    }
 }
 
 impl SubChainIk {
@@ -278,6 +306,7 @@ impl SubChainIk {
             q0,
             solver,
             soft_band: 0.0,
+            nominal_base: None,
         })
     }
 
@@ -391,11 +420,47 @@ impl SubChainIk {
         target: &PathPoint,
         out: &mut DesiredJoints,
     ) -> Result<(), String> {
+        if let (Solver::Planar { .. }, Some(base)) = (&self.solver, self.nominal_base) {
+            self.check_output(model, target, out)?;
+            self.solve_planar(&base, target, out);
+            return Ok(());
+        }
         for i in 0..self.free.start {
             self.q_buf[i] = self.q0[i];
             self.qd_buf[i] = 0.0;
         }
-        self.solve(model, data, target, out)
+        self.solve(model, data, target, out)?;
+        if matches!(self.solver, Solver::Planar { .. }) {
+            // The braced joints at rest at q(0): the base is a constant of the run.
+            self.nominal_base = Some(PlanarBase::from_kinematics(model, data, self.free.start));
+        }
+        Ok(())
+    }
+
+    /// Paper Eq (34), `measured` reading, from kinematics already computed at the current state
+    /// (`kin` after [`update_kinematics`] at `(q, q-dot)`; the pose of the braced bodies does not
+    /// depend on the free joints, so the simulator's own kinematics serve). `None` when the
+    /// sub-chain is solved by damped least squares, which needs kinematics of its own: call
+    /// [`SubChainIk::desired`] then. Equal to [`SubChainIk::desired`] at the same state.
+    pub fn desired_from_kinematics(
+        &mut self,
+        model: &Model,
+        kin: &Data,
+        target: &PathPoint,
+        out: &mut DesiredJoints,
+    ) -> Option<Result<(), String>> {
+        if !matches!(self.solver, Solver::Planar { .. }) {
+            return None;
+        }
+        if let Err(e) = self.check_output(model, target, out) {
+            return Some(Err(e));
+        }
+        let base = PlanarBase::from_kinematics(model, kin, self.free.start);
+        if !(base.base.iter().chain(base.base_vel.iter()).all(|x| x.is_finite()) && base.alpha_dot.is_finite()) {
+            return Some(Err(format!("ik: the braced pose {:?} moving at {:?} is not finite", base.base, base.base_vel)));
+        }
+        self.solve_planar(&base, target, out);
+        Some(Ok(()))
     }
 
     /// Set the free joints of `q(0)` so the hand starts at `target` with the braced joints at
@@ -408,18 +473,15 @@ impl SubChainIk {
             self.q0[j] = out.q[j];
             self.warm[j] = out.q[j];
         }
+        self.nominal_base = None;
         Ok((out.clamped, out.shortfall))
     }
 
-    /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.
-    fn solve(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(), String> {
+    /// The sizes and the target are usable.
+    fn check_output(&self, model: &Model, target: &PathPoint, out: &DesiredJoints) -> Result<(), String> {
         let n = self.n;
-        if model.nv() != n || data.xup.len() != n {
-            return Err(format!(
-                "ik: built for {n} joints but given a model of {} and a workspace of {}",
-                model.nv(),
-                data.xup.len()
-            ));
+        if model.nv() != n {
+            return Err(format!("ik: built for {n} joints but given a model of {}", model.nv()));
         }
         if out.q.len() != n || out.qd.len() != n {
             return Err(format!("ik: the output has {} joints, the robot {n}: make it with DesiredJoints::new({n})", out.q.len()));
@@ -427,37 +489,55 @@ impl SubChainIk {
         if !(target.pos.iter().chain(target.vel.iter()).all(|x| x.is_finite())) {
             return Err(format!("ik: target position {:?} or velocity {:?} is not finite", target.pos, target.vel));
         }
+        Ok(())
+    }
+
+    /// The analytic solution from the base of the free pair.
+    fn solve_planar(&self, pb: &PlanarBase, target: &PathPoint, out: &mut DesiredJoints) {
+        let Solver::Planar { l, beta0, signs, elbow_sign } = self.solver else {
+            unreachable!("solve_planar is only called for the planar solver")
+        };
         let k = self.free.start;
+        let PlanarBase { base, base_vel, alpha, alpha_dot } = *pb;
         out.q.copy_from(&self.q0);
         out.qd.fill(0.0);
+        let (soft_pos, soft_vel) = soften(base, base_vel, l[0], l[1], target.pos, target.vel, self.soft_band);
+        let mut sol = two_link_planar(base, l[0], l[1], soft_pos, elbow_sign);
+        let rates = two_link_planar_rates(base, base_vel, l[0], l[1], soft_pos, soft_vel, &sol);
+        if self.soft_band > 0.0 {
+            // Report reach against the true target, not the softened one.
+            (sol.clamped, sol.shortfall) = reach(base, l[0], l[1], target.pos);
+        }
+        out.q[k] = wrap_near(signs[0] * (sol.angles[0] - alpha), self.q0[k]);
+        out.q[k + 1] = wrap_near(signs[1] * (sol.angles[1] - beta0), self.q0[k + 1]);
+        out.qd[k] = signs[0] * (rates[0] - alpha_dot);
+        out.qd[k + 1] = signs[1] * rates[1];
+        out.clamped = sol.clamped;
+        out.shortfall = sol.shortfall;
+    }
+
+    /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.
+    fn solve(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(), String> {
+        let n = self.n;
+        self.check_output(model, target, out)?;
+        if data.xup.len() != n {
+            return Err(format!("ik: built for {n} joints but given a workspace of {}", data.xup.len()));
+        }
+        let k = self.free.start;
         match self.solver {
-            Solver::Planar { l, beta0, signs, elbow_sign } => {
-                // Free joints at 0: body k's pose is then the "alpha" reference.
+            Solver::Planar { .. } => {
+                // The free joints at 0 (any value would do: see PlanarBase).
                 for j in k..n {
                     self.q_buf[j] = 0.0;
                     self.qd_buf[j] = 0.0;
                 }
                 update_kinematics(model, data, &self.q_buf, &self.qd_buf);
-                let base = data.o_pos[k];
-                let base_vel = point_velocity(data, k, &Vec3::zeros());
-                let a = data.o_pos[k + 1] - base;
-                let alpha = a.y.atan2(a.x);
-                let alpha_dot = (data.o_rot[k] * data.v[k].w).z;
-                let (soft_pos, soft_vel) = soften(base, base_vel, l[0], l[1], target.pos, target.vel, self.soft_band);
-                let mut sol = two_link_planar(base, l[0], l[1], soft_pos, elbow_sign);
-                let rates = two_link_planar_rates(base, base_vel, l[0], l[1], soft_pos, soft_vel, &sol);
-                if self.soft_band > 0.0 {
-                    // Report reach against the true target, not the softened one.
-                    (sol.clamped, sol.shortfall) = reach(base, l[0], l[1], target.pos);
-                }
-                out.q[k] = wrap_near(signs[0] * (sol.angles[0] - alpha), self.q0[k]);
-                out.q[k + 1] = wrap_near(signs[1] * (sol.angles[1] - beta0), self.q0[k + 1]);
-                out.qd[k] = signs[0] * (rates[0] - alpha_dot);
-                out.qd[k + 1] = signs[1] * rates[1];
-                out.clamped = sol.clamped;
-                out.shortfall = sol.shortfall;
+                let base = PlanarBase::from_kinematics(model, data, k);
+                self.solve_planar(&base, target, out);
             }
             Solver::Dls(opt) => {
+                out.q.copy_from(&self.q0);
+                out.qd.fill(0.0);
                 for j in k..n {
                     self.q_buf[j] = if self.free.contains(&j) { self.warm[j] } else { self.q0[j] };
                     self.qd_buf[j] = 0.0;
@@ -1054,5 +1134,48 @@ mod tests {
             assert!((&a.q - &b.q).amax() < 1e-9, "{} vs {}", a.q, b.q);
             assert!((&a.qd - &b.qd).amax() < 1e-5, "{} vs {}", a.qd, b.qd);
         }
+    }
+
+    #[test]
+    fn desired_from_the_dynamics_kinematics_equals_desired_and_nominal_caches_exactly() {
+        let model = robot("paper-4link.toml");
+        let (mut data, mut kin) = (Data::new(&model), Data::new(&model));
+        let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(0.01);
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let mut rng = Rng(7);
+        let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
+        let mut in_reach = 0;
+        for k in 0..200 {
+            // Any pose and rates, the free joints included (the braced pose does not depend on them).
+            let q = DVector::from_fn(4, |_, _| rng.range(-3.0, 3.0));
+            let qd = DVector::from_fn(4, |_, _| rng.range(-2.0, 2.0));
+            let target = path.sample(0.05 * k as f64);
+            ik.desired(&model, &mut data, q.as_slice(), qd.as_slice(), &target, &mut a).unwrap();
+            update_kinematics(&model, &mut kin, &q, &qd);
+            ik.desired_from_kinematics(&model, &kin, &target, &mut b).expect("planar").unwrap();
+            for j in 0..4 {
+                assert!((a.q[j] - b.q[j]).abs() < 1e-12, "k {k} [{j}]: {a:?} vs {b:?}");
+                // Out of reach the arm is stretched, the rate goes as 1 / sin(theta2) and carries
+                // round-off times ~1e6: the rates are compared where they are well conditioned.
+                if !a.clamped {
+                    assert!((a.qd[j] - b.qd[j]).abs() < 1e-11 * (1.0 + a.qd[j].abs()), "k {k} [{j}]: {a:?} vs {b:?}");
+                }
+            }
+            assert_eq!((a.clamped, a.shortfall == 0.0), (b.clamped, b.shortfall == 0.0));
+            in_reach += usize::from(!a.clamped);
+        }
+        assert!(in_reach >= 20, "only {in_reach} of 200 random states reach the target");
+        // The nominal reading: the first call computes the base, the next ones reuse it.
+        let mut fresh = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(0.01);
+        for k in 0..50 {
+            let target = path.sample(0.1 * k as f64);
+            ik.desired_nominal(&model, &mut data, &target, &mut a).unwrap();
+            fresh.nominal_base = None;
+            fresh.desired_nominal(&model, &mut data, &target, &mut b).unwrap();
+            assert_eq!(a, b);
+        }
+        // Damped least squares needs its own kinematics.
+        let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
+        assert!(dls.desired_from_kinematics(&model, &kin, &path.sample(0.0), &mut b).is_none());
     }
 }

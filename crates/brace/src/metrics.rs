@@ -141,9 +141,15 @@ pub fn interval(
     let (r0, r1) = (row_at(t0), row_at(t1));
     let (t0, t1) = (rec.data[r0 * w + t], rec.data[r1 * w + t]);
     let dt = (t1 - t0).max(1e-300);
-    let diff = |name: &str| rec.data[r1 * w + col(name)] - rec.data[r0 * w + col(name)];
+    let diff = |name: &str| {
+        let c = col(name);
+        rec.data[r1 * w + c] - rec.data[r0 * w + c]
+    };
     let range = r0..=r1;
-    let max_abs = |name: &str| range.clone().map(|r| rec.data[r * w + col(name)].abs()).fold(0.0, f64::max);
+    let max_abs = |name: &str| {
+        let c = col(name);
+        range.clone().map(|r| rec.data[r * w + c].abs()).fold(0.0, f64::max)
+    };
     let stat = |e: &str| {
         let mean = diff(&format!("int_{e}")) / dt;
         let ms = diff(&format!("int_{e}2")) / dt;

@@ -17,13 +17,14 @@
 use super::kinematics::velocity_kinematics;
 use super::mass_matrix::crba_from_kinematics;
 use super::rnea::bias_from_kinematics;
-use super::{crba, forward_kinematics, mass_matrix_unit_vector, point_bias_acceleration, point_jacobian, point_position,
+use super::kinematics::point_jacobian_into;
+use super::{crba, mass_matrix_unit_vector, point_bias_acceleration, point_position,
     point_velocity, update_kinematics, MotorInertia};
 use crate::contact::{tangent_basis, Contact, Mode};
 use crate::linalg::{cholesky_factor, cholesky_solve, lu_factor, lu_solve};
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3xX};
 use serde::{Deserialize, Serialize};
 
 /// How the linear system is solved.
@@ -129,6 +130,8 @@ pub struct ConstrainedData {
     pub mass: DMatrix<f64>,
     /// `h + g` of the last evaluation.
     pub bias: DVector<f64>,
+    /// World-frame linear Jacobian of each contact point (3 x n).
+    pub jacobians: Vec<Matrix3xX<f64>>,
     rows: DMatrix<f64>,
     basis: DMatrix<f64>,
     cols: DMatrix<f64>,
@@ -161,6 +164,7 @@ impl ConstrainedData {
             lambda: DVector::zeros(mmax),
             mass: DMatrix::zeros(n, n),
             bias: DVector::zeros(n),
+            jacobians: vec![Matrix3xX::zeros(n); n_contacts],
             rows: DMatrix::zeros(mmax, n),
             basis: DMatrix::zeros(mmax, n),
             cols: DMatrix::zeros(n, mmax),
@@ -200,12 +204,35 @@ pub fn constrained_dynamics(
     i: &DVector<f64>,
     u: &DVector<f64>,
 ) -> Result<(), DynamicsError> {
+    update_kinematics(model, data, q, qd);
+    constrained_dynamics_from_kinematics(model, data, cd, contacts, modes, opts, q, qd, i, u)
+}
+
+/// [`constrained_dynamics`] with the kinematics of `(q, qd)` already in `data`
+/// ([`update_kinematics`] at the same state), as the simulator computes them once per evaluation
+/// for the controller and the dynamics.
+#[allow(clippy::too_many_arguments)]
+pub fn constrained_dynamics_from_kinematics(
+    model: &Model,
+    data: &mut Data,
+    cd: &mut ConstrainedData,
+    contacts: &[Contact],
+    modes: &[Mode],
+    opts: &ConstrainedOptions,
+    q: &DVector<f64>,
+    qd: &DVector<f64>,
+    i: &DVector<f64>,
+    u: &DVector<f64>,
+) -> Result<(), DynamicsError> {
     let n = model.nv();
-    // M + J_m (Eq 26), added once; the kinematics computed once for everything that follows.
+    // M + J_m (Eq 26), added once, over the kinematics computed once for everything here.
     match opts.mass_matrix {
-        MassMethod::UnitVector => mass_matrix_unit_vector(model, data, q, MotorInertia::Include),
+        MassMethod::UnitVector => {
+            // The unit-vector passes overwrite the velocities: restore them.
+            mass_matrix_unit_vector(model, data, q, MotorInertia::Include);
+            velocity_kinematics(model, data, qd);
+        }
         MassMethod::Crba => {
-            forward_kinematics(model, data, q);
             crba_from_kinematics(model, data);
             for k in 0..n {
                 data.mass[(k, k)] += model.jm[k];
@@ -213,7 +240,6 @@ pub fn constrained_dynamics(
         }
     }
     cd.mass.copy_from(&data.mass);
-    velocity_kinematics(model, data, qd);
     bias_from_kinematics(model, data, &mut cd.bias);
 
     // Motor side: effective current, current rate, link-side input torque.
@@ -245,7 +271,7 @@ pub fn constrained_dynamics(
         Solver::Reduced => solve_reduced(n, cd)?,
     }
     contact_forces(cd, contacts, modes);
-    contact_accelerations(model, data, cd, contacts);
+    contact_accelerations(cd);
     for k in 0..n {
         cd.tau[k] = match &model.motors[k] {
             Some(m) => m.km() * cd.current[k] - model.jm[k] * cd.qdd[k] - m.dm() * qd[k],
@@ -339,6 +365,8 @@ fn assemble_contacts(
 ) {
     let n = model.nv();
     cd.m = 0;
+    // Only a sticking contact's tangent rows need the rank test.
+    let need_basis = modes.iter().any(|m| matches!(m, Mode::Stick { .. }));
     for (c, (contact, mode)) in contacts.iter().zip(modes).enumerate() {
         let r = point_position(data, contact.body, &contact.point);
         let v = point_velocity(data, contact.body, &contact.point);
@@ -358,19 +386,22 @@ fn assemble_contacts(
             closed: mode.is_closed(),
             ..Default::default()
         };
+        // The point's Jacobian and J-dot q-dot, open or closed: its acceleration follows from
+        // them once q-ddot is known (an open point's too, for the lift-off checks).
+        point_jacobian_into(model, data, contact.body, &contact.point, &mut cd.jacobians[c]);
+        let ab = point_bias_acceleration(data, contact.body, &contact.point);
+        st.bias_acceleration = ab;
         if !mode.is_closed() {
             continue;
         }
-        point_jacobian(model, data, contact.body, &contact.point);
-        let ab = point_bias_acceleration(data, contact.body, &contact.point);
-        st.bias_acceleration = ab;
+        let jac = &cd.jacobians[c];
         let curvature = contact.surface.curvature(&r, &v) / gnorm;
         let row = cd.m;
         let (gap, gap_rate) = (st.gap, st.gap_rate);
         let friction_dir = if frictionless { Vec3::zeros() } else { friction_direction(st, contact, mode) };
         let col_dir = nrm - friction_dir * contact.mu;
         for k in 0..n {
-            let jk = data.jac.column(k);
+            let jk = jac.column(k);
             cd.rows[(row, k)] = nrm.dot(&jk);
             cd.cols[(k, row)] = col_dir.dot(&jk);
         }
@@ -380,14 +411,16 @@ fn assemble_contacts(
         cd.row_rate[row] = gap_rate;
         cd.row_owner[row] = (c, 0);
         // Keep the orthonormal basis of the rows in step (for the rank test of tangent rows).
-        independent_row(cd, row, n);
+        if need_basis {
+            independent_row(cd, row, n);
+        }
         cd.m += 1;
         if let Mode::Stick { anchor } = *mode {
             let (t1, t2) = tangent_basis(&nrm);
             for (kt, t) in [(1usize, t1), (2, t2)] {
                 let tr = cd.m;
                 for k in 0..n {
-                    let a = t.dot(&data.jac.column(k));
+                    let a = t.dot(&cd.jacobians[c].column(k));
                     cd.rows[(tr, k)] = a;
                     cd.cols[(k, tr)] = a;
                 }
@@ -465,18 +498,11 @@ fn contact_forces(cd: &mut ConstrainedData, contacts: &[Contact], modes: &[Mode]
     }
 }
 
-/// World accelerations of the contact points from `cd.qdd` (gravity excluded: kinematic).
-fn contact_accelerations(model: &Model, data: &mut Data, cd: &mut ConstrainedData, contacts: &[Contact]) {
-    for i in 0..model.nv() {
-        let a_parent = if i == 0 { crate::spatial::Motion::ZERO } else { data.a[i - 1] };
-        data.a[i] = data.xup[i].apply_motion(&a_parent) + data.s[i].scale(cd.qdd[i]) + data.c[i];
-    }
-    for (c, contact) in contacts.iter().enumerate() {
-        let v = &data.v[contact.body];
-        let a = &data.a[contact.body];
-        let p = &contact.point;
-        let vp = v.v + v.w.cross(p);
-        cd.contacts[c].acceleration = data.o_rot[contact.body] * (a.v + a.w.cross(p) + v.w.cross(&vp));
+/// World accelerations of the contact points from `cd.qdd` (gravity excluded: kinematic),
+/// `J q-ddot + J-dot q-dot` with the Jacobians of [`assemble_contacts`].
+fn contact_accelerations(cd: &mut ConstrainedData) {
+    for (st, jac) in cd.contacts.iter_mut().zip(&cd.jacobians) {
+        st.acceleration = jac * &cd.qdd + st.bias_acceleration;
     }
 }
 
@@ -493,6 +519,23 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
         cholesky_solve(&cd.chol, n, y.as_mut_slice());
     }
     if m == 0 {
+        return Ok(());
+    }
+    if m == 1 {
+        // One row: the Schur complement is a number.
+        let (mut rz, mut ry) = (0.0, 0.0);
+        for k in 0..n {
+            rz += cd.rows[(0, k)] * cd.qdd[k];
+            ry += cd.rows[(0, k)] * cd.y[(k, 0)];
+        }
+        if !(ry.abs() > 0.0) {
+            return Err(DynamicsError::Singular { what: format!("Schur complement on the contact rows, pivot {:.3e}", ry.abs()) });
+        }
+        let lambda = (cd.gamma[0] - rz) / ry;
+        cd.lambda[0] = lambda;
+        for k in 0..n {
+            cd.qdd[k] += cd.y[(k, 0)] * lambda;
+        }
         return Ok(());
     }
     // S lambda = gamma - R z, S = R Y.

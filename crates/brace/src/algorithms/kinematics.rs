@@ -3,7 +3,7 @@
 
 use crate::model::{Data, Model};
 use crate::spatial::{Mat3, Motion, Vec3};
-use nalgebra::DVector;
+use nalgebra::{DVector, Matrix3xX};
 
 /// Joint transforms `X_up` only: all that RNEA, CRBA and ABA need.
 pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
@@ -82,14 +82,21 @@ pub fn point_bias_acceleration(data: &Data, body: usize, p: &Vec3) -> Vec3 {
 /// World-frame linear Jacobian `dr/dq` of a body point into `data.jac` (3 x n; zero beyond
 /// `body`). Needs [`forward_kinematics`].
 pub fn point_jacobian(model: &Model, data: &mut Data, body: usize, p: &Vec3) {
+    let mut jac = std::mem::replace(&mut data.jac, Matrix3xX::zeros(0));
+    point_jacobian_into(model, data, body, p, &mut jac);
+    data.jac = jac;
+}
+
+/// [`point_jacobian`] into `out` (3 x n).
+pub fn point_jacobian_into(model: &Model, data: &Data, body: usize, p: &Vec3, out: &mut Matrix3xX<f64>) {
     let x = point_position(data, body, p);
-    data.jac.fill(0.0);
+    out.fill(0.0);
     for j in 0..=body {
         let axis = data.o_rot[j] * model.joints[j].axis;
         let col = match model.joints[j].kind {
             crate::model::JointKind::Revolute => axis.cross(&(x - data.o_pos[j])),
             crate::model::JointKind::Prismatic => axis,
         };
-        data.jac.set_column(j, &col);
+        out.set_column(j, &col);
     }
 }

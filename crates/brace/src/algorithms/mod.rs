@@ -15,4 +15,4 @@ pub use kinematics::{
 pub use mass_matrix::{crba, mass_matrix_unit_vector, MotorInertia};
 pub use rnea::{gravity_torques, nonlinear_effects, rnea, rnea_with_motors};
 pub use energy::{link_kinetic_energy, potential_energy, rotor_kinetic_energy};
-pub use constrained::{constrained_dynamics, position_correction, velocity_impulse, ConstrainedData, ConstrainedOptions, ContactState, DynamicsError, MassMethod, Solver};
+pub use constrained::{constrained_dynamics, constrained_dynamics_from_kinematics, position_correction, velocity_impulse, ConstrainedData, ConstrainedOptions, ContactState, DynamicsError, MassMethod, Solver};

@@ -13,7 +13,7 @@ pub use integrator::Integrator;
 pub use recorder::Recorder;
 
 use crate::algorithms::{
-    constrained_dynamics, link_kinetic_energy, point_position, position_correction, potential_energy,
+    constrained_dynamics_from_kinematics, link_kinetic_energy, point_position, position_correction, potential_energy,
     rotor_kinetic_energy, update_kinematics, velocity_impulse, ConstrainedData, ConstrainedOptions, DynamicsError,
 };
 use crate::contact::{Contact, ContactLaw, Mode};
@@ -235,8 +235,10 @@ impl<C: Controller> Rhs for System<'_, C> {
     fn eval(&mut self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) -> Result<(), DynamicsError> {
         self.split(y);
         let model = self.model;
-        self.controller.input(model, t, &self.q, &self.qd, &self.i, &mut self.u);
-        constrained_dynamics(
+        // The kinematics once, for the controller and the dynamics.
+        update_kinematics(model, &mut self.data, &self.q, &self.qd);
+        self.controller.input_with_kinematics(model, t, &self.q, &self.qd, &self.i, &self.data, &mut self.u);
+        constrained_dynamics_from_kinematics(
             model,
             &mut self.data,
             &mut self.cd,
