@@ -29,11 +29,14 @@ fn main() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/sec4.1-braced.toml");
         let integ = "{ method = \"rk4\", step = 0.01 }";
         let s = brace::study::Scenario::load(&path, &[("integrator".into(), integ.into())]).expect("scenario");
-        let t0 = std::time::Instant::now();
+        // The fastest of the runs: other load on the machine only ever adds time.
+        let mut best = f64::INFINITY;
         for _ in 0..n_calls {
+            let t0 = std::time::Instant::now();
             acc += black_box(brace::study::run(&s).expect("run").summary.energy.efficiency);
+            best = best.min(t0.elapsed().as_secs_f64());
         }
-        println!("{which}: {acc} {:.3} ms/run", t0.elapsed().as_secs_f64() * 1e3 / n_calls as f64);
+        println!("{which}: {acc} {:.3} ms/run (fastest of {n_calls})", best * 1e3);
         return;
     }
     for k in 0..n_calls {

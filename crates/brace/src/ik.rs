@@ -36,6 +36,13 @@ pub struct IkSolution {
     pub shortfall: f64,
 }
 
+/// `|(x, y)|` without `hypot`'s care for overflow, which lengths in metres never need (and which
+/// costs as much as the rest of the IK).
+#[inline]
+fn planar_norm(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
+
 /// `x` wrapped into (-pi, pi].
 fn wrap_pi(x: f64) -> f64 {
     let y = x - 2.0 * PI * (x / (2.0 * PI)).round();
@@ -49,7 +56,7 @@ fn wrap_near(x: f64, reference: f64) -> f64 {
 
 /// Whether `target` is out of the two-link annulus around `base` (in-plane), and by how much.
 pub fn reach(base: Vec3, l1: f64, l2: f64, target: Vec3) -> (bool, f64) {
-    let rho = (target.x - base.x).hypot(target.y - base.y);
+    let rho = planar_norm(target.x - base.x, target.y - base.y);
     let (rmax, rmin) = (l1 + l2, (l1 - l2).abs());
     if rho > rmax {
         (true, rho - rmax)
@@ -154,6 +161,56 @@ pub fn two_link_planar_rates(
     [l2 * (c12 * wx + s12 * wy) / det, -(px * wx + py * wy) / det]
 }
 
+/// [`two_link_planar`] and [`two_link_planar_rates`] at once, for the step loop: one `acos` for
+/// `theta2` and every other sine and cosine from the geometry (the law of cosines gives
+/// `cos theta2`, the link directions follow by rotating `target - base`), instead of seven
+/// trigonometric calls. Also returns `(cos phi1, sin phi1)`. Equal to the two functions up to
+/// round-off.
+pub fn two_link_solution(
+    base: Vec3,
+    base_vel: Vec3,
+    l1: f64,
+    l2: f64,
+    target: Vec3,
+    target_vel: Vec3,
+    elbow_sign: f64,
+) -> (IkSolution, [f64; 2], [f64; 2]) {
+    let (dx, dy) = (target.x - base.x, target.y - base.y);
+    let rho = planar_norm(dx, dy);
+    if !(rho > 0.0) {
+        let sol = two_link_planar(base, l1, l2, target, elbow_sign);
+        let (s1, c1) = sol.angles[0].sin_cos();
+        return (sol, [c1, s1], two_link_planar_rates(base, base_vel, l1, l2, target, target_vel, &sol));
+    }
+    let (clamped, shortfall) = reach(base, l1, l2, target);
+    let r = rho.clamp((l1 - l2).abs(), l1 + l2);
+    let c2 = ((r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+    let branch = if elbow_sign < 0.0 { -1.0 } else { 1.0 };
+    let theta2 = branch * c2.acos();
+    let s2 = branch * (1.0 - c2 * c2).max(0.0).sqrt();
+    // phi1 = angle(d) - angle(l1 + l2 c2, l2 s2): d rotated back by the second angle.
+    let (bx, by) = (l1 + l2 * c2, l2 * s2);
+    let (ux, uy) = (dx * bx + dy * by, dy * bx - dx * by);
+    let ulen = planar_norm(ux, uy);
+    if !(ulen > 0.0) {
+        let sol = two_link_planar(base, l1, l2, target, elbow_sign);
+        let (s1, c1) = sol.angles[0].sin_cos();
+        return (sol, [c1, s1], two_link_planar_rates(base, base_vel, l1, l2, target, target_vel, &sol));
+    }
+    let (c1, s1) = (ux / ulen, uy / ulen);
+    let sol = IkSolution { angles: [uy.atan2(ux), theta2], clamped, shortfall };
+    let (wx, wy) = (target_vel.x - base_vel.x, target_vel.y - base_vel.y);
+    let rates = if clamped || s2.abs() < SINGULAR_SIN {
+        [(dx * wy - dy * wx) / (rho * rho), 0.0]
+    } else {
+        let (c12, s12) = (c1 * c2 - s1 * s2, s1 * c2 + c1 * s2);
+        let (px, py) = (l1 * c1 + l2 * c12, l1 * s1 + l2 * s12);
+        let det = l1 * l2 * s2;
+        [l2 * (c12 * wx + s12 * wy) / det, -(px * wx + py * wy) / det]
+    };
+    (sol, [c1, s1], rates)
+}
+
 /// The desired joint vector of paper Eq (34) and its rate, written by [`SubChainIk::desired`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct DesiredJoints {
@@ -234,7 +291,8 @@ pub struct SubChainIk {
 struct PlanarBase {
     base: Vec3,
     base_vel: Vec3,
-    alpha: f64,
+    /// `(cos alpha, sin alpha)`.
+    alpha_dir: [f64; 2],
     alpha_dot: f64,
 }
 
@@ -249,7 +307,8 @@ impl PlanarBase {
             if k == 0 { (Mat3::identity(), 0.0) } else { (kin.o_rot[k - 1], (kin.o_rot[k - 1] * kin.v[k - 1].w).z) };
         let rot_k0 = model.joints[k].placement.world_rotation(&parent_rot);
         let a = rot_k0 * model.joints[k + 1].placement.r;
-        PlanarBase { base, base_vel, alpha: a.y.atan2(a.x), alpha_dot }
+        let len = planar_norm(a.x, a.y);
+        PlanarBase { base, base_vel, alpha_dir: [a.x / len, a.y / len], alpha_dot }
     }
 }
 
@@ -498,17 +557,18 @@ impl SubChainIk {
             unreachable!("solve_planar is only called for the planar solver")
         };
         let k = self.free.start;
-        let PlanarBase { base, base_vel, alpha, alpha_dot } = *pb;
+        let PlanarBase { base, base_vel, alpha_dir: [ca, sa], alpha_dot } = *pb;
         out.q.copy_from(&self.q0);
         out.qd.fill(0.0);
         let (soft_pos, soft_vel) = soften(base, base_vel, l[0], l[1], target.pos, target.vel, self.soft_band);
-        let mut sol = two_link_planar(base, l[0], l[1], soft_pos, elbow_sign);
-        let rates = two_link_planar_rates(base, base_vel, l[0], l[1], soft_pos, soft_vel, &sol);
+        let (mut sol, [c1, s1], rates) = two_link_solution(base, base_vel, l[0], l[1], soft_pos, soft_vel, elbow_sign);
         if self.soft_band > 0.0 {
             // Report reach against the true target, not the softened one.
             (sol.clamped, sol.shortfall) = reach(base, l[0], l[1], target.pos);
         }
-        out.q[k] = wrap_near(signs[0] * (sol.angles[0] - alpha), self.q0[k]);
+        // phi1 - alpha, the angle of link k from its reference direction.
+        let rel = (s1 * ca - c1 * sa).atan2(c1 * ca + s1 * sa);
+        out.q[k] = wrap_near(signs[0] * rel, self.q0[k]);
         out.q[k + 1] = wrap_near(signs[1] * (sol.angles[1] - beta0), self.q0[k + 1]);
         out.qd[k] = signs[0] * (rates[0] - alpha_dot);
         out.qd[k + 1] = signs[1] * rates[1];
@@ -1177,5 +1237,36 @@ mod tests {
         // Damped least squares needs its own kinematics.
         let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
         assert!(dls.desired_from_kinematics(&model, &kin, &path.sample(0.0), &mut b).is_none());
+    }
+
+    #[test]
+    fn two_link_solution_equals_the_separate_solve_and_rates() {
+        let mut rng = Rng(11);
+        let mut seen = [0usize; 2];
+        for _ in 0..2000 {
+            let (l1, l2) = (rng.range(0.1, 1.0), rng.range(0.1, 1.0));
+            let base = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+            let target = base + Vec3::new(rng.range(-2.2, 2.2), rng.range(-2.2, 2.2), rng.range(-1.0, 1.0));
+            let (bv, tv) = (Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0), Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.3));
+            let sign = if rng.range(-1.0, 1.0) < 0.0 { -1.0 } else { 1.0 };
+            let want = two_link_planar(base, l1, l2, target, sign);
+            let want_rates = two_link_planar_rates(base, bv, l1, l2, target, tv, &want);
+            let (got, [c1, s1], rates) = two_link_solution(base, bv, l1, l2, target, tv, sign);
+            assert_eq!((got.clamped, got.shortfall), (want.clamped, want.shortfall));
+            assert!(wrap_pi(got.angles[0] - want.angles[0]).abs() < 1e-9 && (got.angles[1] - want.angles[1]).abs() < 1e-7, "{got:?} vs {want:?}");
+            assert!((c1 - want.angles[0].cos()).abs() < 1e-9 && (s1 - want.angles[0].sin()).abs() < 1e-9);
+            // Away from the stretched and folded poses the rates are well conditioned.
+            if want.angles[1].sin().abs() > 1e-3 || want.clamped {
+                for k in 0..2 {
+                    assert!((rates[k] - want_rates[k]).abs() < 1e-8 * (1.0 + want_rates[k].abs()), "{rates:?} vs {want_rates:?}");
+                }
+            }
+            seen[usize::from(want.clamped)] += 1;
+        }
+        assert!(seen[0] > 200 && seen[1] > 200, "{seen:?}");
+        // The target on the base itself: the fallback of two_link_planar.
+        let b = Vec3::new(0.2, 0.1, 0.0);
+        let (got, _, _) = two_link_solution(b, Vec3::zeros(), 0.5, 0.3, b, Vec3::zeros(), 1.0);
+        assert_eq!(got, two_link_planar(b, 0.5, 0.3, b, 1.0));
     }
 }

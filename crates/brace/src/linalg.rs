@@ -81,7 +81,8 @@ pub fn lu_solve(a: &DMatrix<f64>, perm: &[usize], n: usize, b: &mut DVector<f64>
     }
 }
 
-/// Cholesky `A = L L^T` of the leading `n x n` block, in place (lower triangle). `Err(i)` when
+/// Cholesky `A = L L^T` of the leading `n x n` block, in place: the strict lower triangle holds
+/// `L`, the diagonal `1 / L_ii` (the solves then multiply instead of dividing). `Err(i)` when
 /// the matrix is not positive definite at row `i`. Sizes up to 8 run a copy of the loops
 /// specialised to the size (unrolled by the compiler); the loops of a robot's few joints are
 /// otherwise mostly loop overhead.
@@ -104,18 +105,25 @@ pub fn cholesky_factor(a: &mut DMatrix<f64>, n: usize) -> Result<(), usize> {
 /// Solve `A x = b` in place with the factor of [`cholesky_factor`]; `b` holds the first `n`
 /// entries of the right-hand side.
 pub fn cholesky_solve(l: &DMatrix<f64>, n: usize, b: &mut [f64]) {
+    let mut none = [0.0; 0];
+    cholesky_solve_pair(l, n, b, &mut none)
+}
+
+/// [`cholesky_solve`] for two right-hand sides at once (their dependency chains interleave);
+/// `c` may be empty.
+pub fn cholesky_solve_pair(l: &DMatrix<f64>, n: usize, b: &mut [f64], c: &mut [f64]) {
     let ld = l.nrows();
     let l = l.as_slice();
     match n {
-        1 => chol_solve::<1>(l, ld, b),
-        2 => chol_solve::<2>(l, ld, b),
-        3 => chol_solve::<3>(l, ld, b),
-        4 => chol_solve::<4>(l, ld, b),
-        5 => chol_solve::<5>(l, ld, b),
-        6 => chol_solve::<6>(l, ld, b),
-        7 => chol_solve::<7>(l, ld, b),
-        8 => chol_solve::<8>(l, ld, b),
-        _ => chol_solve_n(l, ld, n, b),
+        1 => chol_solve::<1>(l, ld, b, c),
+        2 => chol_solve::<2>(l, ld, b, c),
+        3 => chol_solve::<3>(l, ld, b, c),
+        4 => chol_solve::<4>(l, ld, b, c),
+        5 => chol_solve::<5>(l, ld, b, c),
+        6 => chol_solve::<6>(l, ld, b, c),
+        7 => chol_solve::<7>(l, ld, b, c),
+        8 => chol_solve::<8>(l, ld, b, c),
+        _ => chol_solve_n(l, ld, n, b, c),
     }
 }
 
@@ -130,9 +138,8 @@ fn chol_factor_n(a: &mut [f64], ld: usize, n: usize) -> Result<(), usize> {
         if !(d > 0.0) {
             return Err(j);
         }
-        let d = d.sqrt();
-        a[j * ld + j] = d;
-        let inv = 1.0 / d;
+        let inv = 1.0 / d.sqrt();
+        a[j * ld + j] = inv;
         for i in j + 1..n {
             let mut s = a[j * ld + i];
             for k in 0..j {
@@ -145,22 +152,39 @@ fn chol_factor_n(a: &mut [f64], ld: usize, n: usize) -> Result<(), usize> {
 }
 
 #[inline(always)]
-fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64]) {
+fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
+    let two = !c.is_empty();
     // L y = b.
     for i in 0..n {
-        let mut s = b[i];
+        let (mut s, mut t) = (b[i], if two { c[i] } else { 0.0 });
         for k in 0..i {
-            s -= l[k * ld + i] * b[k];
+            let lik = l[k * ld + i];
+            s -= lik * b[k];
+            if two {
+                t -= lik * c[k];
+            }
         }
-        b[i] = s / l[i * ld + i];
+        let inv = l[i * ld + i];
+        b[i] = s * inv;
+        if two {
+            c[i] = t * inv;
+        }
     }
     // L^T x = y.
     for i in (0..n).rev() {
-        let mut s = b[i];
+        let (mut s, mut t) = (b[i], if two { c[i] } else { 0.0 });
         for k in i + 1..n {
-            s -= l[i * ld + k] * b[k];
+            let lki = l[i * ld + k];
+            s -= lki * b[k];
+            if two {
+                t -= lki * c[k];
+            }
         }
-        b[i] = s / l[i * ld + i];
+        let inv = l[i * ld + i];
+        b[i] = s * inv;
+        if two {
+            c[i] = t * inv;
+        }
     }
 }
 
@@ -168,8 +192,8 @@ fn chol_factor<const N: usize>(a: &mut [f64], ld: usize) -> Result<(), usize> {
     chol_factor_n(a, ld, N)
 }
 
-fn chol_solve<const N: usize>(l: &[f64], ld: usize, b: &mut [f64]) {
-    chol_solve_n(l, ld, N, b)
+fn chol_solve<const N: usize>(l: &[f64], ld: usize, b: &mut [f64], c: &mut [f64]) {
+    chol_solve_n(l, ld, N, b, c)
 }
 
 #[cfg(test)]
@@ -217,15 +241,20 @@ mod tests {
             cholesky_factor(&mut a, n).unwrap();
             let want = spd.clone().cholesky().unwrap().l();
             for i in 0..n {
-                for j in 0..=i {
+                for j in 0..i {
                     assert!((a[(i, j)] - want[(i, j)]).abs() < 1e-13, "n = {n}, L[{i}][{j}]");
                 }
+                assert!((a[(i, i)] * want[(i, i)] - 1.0).abs() < 1e-13, "n = {n}, 1 / L[{i}][{i}]");
             }
             let x: Vec<f64> = (0..n).map(|k| k as f64 - 1.5).collect();
             let mut rhs: Vec<f64> = (0..n).map(|i| (0..n).map(|j| spd[(i, j)] * x[j]).sum()).collect();
-            cholesky_solve(&a, n, &mut rhs);
+            let mut rhs2: Vec<f64> = rhs.iter().map(|v| 2.0 * v).collect();
+            let mut rhs1 = rhs.clone();
+            cholesky_solve(&a, n, &mut rhs1);
+            cholesky_solve_pair(&a, n, &mut rhs, &mut rhs2);
             for k in 0..n {
-                assert!((rhs[k] - x[k]).abs() < 1e-12, "n = {n}, x[{k}]");
+                assert!((rhs1[k] - x[k]).abs() < 1e-12, "n = {n}, x[{k}]");
+                assert!(rhs[k] == rhs1[k] && (rhs2[k] - 2.0 * x[k]).abs() < 1e-12, "n = {n}, pair x[{k}]");
             }
             let mut neg = -spd.clone();
             assert_eq!(cholesky_factor(&mut neg, n), Err(0));

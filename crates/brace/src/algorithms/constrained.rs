@@ -21,7 +21,7 @@ use super::kinematics::point_jacobian_into;
 use super::{crba, mass_matrix_unit_vector, point_bias_acceleration, point_position,
     point_velocity, update_kinematics, MotorInertia};
 use crate::contact::{tangent_basis, Contact, Mode};
-use crate::linalg::{cholesky_factor, cholesky_solve, lu_factor, lu_solve};
+use crate::linalg::{cholesky_factor, cholesky_solve, cholesky_solve_pair, lu_factor, lu_solve};
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
 use nalgebra::{DMatrix, DVector, Matrix3xX};
@@ -512,11 +512,16 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
     cholesky_factor(&mut cd.chol, n).map_err(|row| DynamicsError::MassNotPositive { row })?;
     // z = A^-1 rhs into qdd; Y = A^-1 G.
     cd.qdd.copy_from(&cd.rhs);
-    cholesky_solve(&cd.chol, n, cd.qdd.as_mut_slice());
     for r in 0..m {
-        let mut y = cd.y.column_mut(r);
-        y.copy_from(&cd.cols.column(r));
-        cholesky_solve(&cd.chol, n, y.as_mut_slice());
+        cd.y.column_mut(r).copy_from(&cd.cols.column(r));
+    }
+    // z with the first column of Y, then the other columns.
+    let ld = cd.y.nrows();
+    let y = cd.y.as_mut_slice();
+    let (first, rest) = y.split_at_mut(ld.min(y.len()));
+    cholesky_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), if m > 0 { &mut first[..n] } else { &mut [] });
+    for r in 1..m {
+        cholesky_solve(&cd.chol, n, &mut rest[(r - 1) * ld..(r - 1) * ld + n]);
     }
     if m == 0 {
         return Ok(());

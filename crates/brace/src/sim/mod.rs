@@ -426,8 +426,9 @@ pub fn simulate<C: Controller>(
                 };
             }
         }
-        // Recorder: output times in [t, t_step] from the dense output of this step.
-        run.stages.prepare_dense(&y, &y_new, &f_new);
+        // Recorder: output times in [t, t_step] from the dense output of this step (prepared
+        // only when an output time falls inside the step, not on its end).
+        let mut dense_ready = false;
         while next_out <= n_out && (next_out as f64) / opts.output_rate <= t_step + 1e-12 {
             let to = next_out as f64 / opts.output_rate;
             next_out += 1;
@@ -435,6 +436,10 @@ pub fn simulate<C: Controller>(
                 // The step ends on the output time and the workspace holds that state already.
                 recorder.record(sys, to, &y_new);
                 continue;
+            }
+            if !dense_ready {
+                run.stages.prepare_dense(&y, &y_new, &f_new);
+                dense_ready = true;
             }
             let theta = ((to - t) / step_h).clamp(0.0, 1.0);
             let mut y_out = std::mem::take(&mut run.y_out);
