@@ -27,30 +27,30 @@ pub struct Force {
 impl Motion {
     pub const ZERO: Motion = Motion { w: Vec3::new(0.0, 0.0, 0.0), v: Vec3::new(0.0, 0.0, 0.0) };
 
-    #[inline]
+    #[inline(always)]
     pub fn new(w: Vec3, v: Vec3) -> Self {
         Motion { w, v }
     }
 
     /// `self x m`, Featherstone's `crm(self) * m`.
-    #[inline]
+    #[inline(always)]
     pub fn cross_motion(&self, m: &Motion) -> Motion {
         Motion { w: self.w.cross(&m.w), v: self.w.cross(&m.v) + self.v.cross(&m.w) }
     }
 
     /// `self x* f`, Featherstone's `crf(self) * f`.
-    #[inline]
+    #[inline(always)]
     pub fn cross_force(&self, f: &Force) -> Force {
         Force { n: self.w.cross(&f.n) + self.v.cross(&f.f), f: self.w.cross(&f.f) }
     }
 
     /// Scalar product with a force (power).
-    #[inline]
+    #[inline(always)]
     pub fn dot(&self, f: &Force) -> f64 {
         self.w.dot(&f.n) + self.v.dot(&f.f)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn scale(&self, s: f64) -> Motion {
         Motion { w: self.w * s, v: self.v * s }
     }
@@ -82,14 +82,14 @@ impl std::ops::AddAssign for Motion {
 
 impl Force {
     /// Scalar product with a motion (power).
-    #[inline]
+    #[inline(always)]
     pub fn dot_motion(&self, m: &Motion) -> f64 {
         m.dot(self)
     }
 
     pub const ZERO: Force = Force { n: Vec3::new(0.0, 0.0, 0.0), f: Vec3::new(0.0, 0.0, 0.0) };
 
-    #[inline]
+    #[inline(always)]
     pub fn scale(&self, s: f64) -> Force {
         Force { n: self.n * s, f: self.f * s }
     }
@@ -257,7 +257,7 @@ impl Transform {
     }
 
     /// `E^T S E` for a symmetric `S` given in B: the same tensor in A's orientation.
-    #[inline]
+    #[inline(always)]
     pub fn rotate_back_sym(&self, s: &Mat3) -> Mat3 {
         match self.kind {
             RotKind::General => congruence_sym(&self.e, s),
@@ -269,7 +269,7 @@ impl Transform {
     }
 
     /// `E^T B E` for any `B` given in B: the same linear map in A's orientation.
-    #[inline]
+    #[inline(always)]
     pub fn rotate_back_mat(&self, b: &Mat3) -> Mat3 {
         match self.kind {
             RotKind::General => self.e.transpose() * b * self.e,
@@ -281,7 +281,7 @@ impl Transform {
     }
 
     /// `O E^T` for a rotation `O` (columns: A's axes in the world): B's axes in the world.
-    #[inline]
+    #[inline(always)]
     pub fn world_rotation(&self, o: &Mat3) -> Mat3 {
         let axis = |k: usize| {
             let (i, j) = ((k + 1) % 3, (k + 2) % 3);
@@ -302,33 +302,33 @@ impl Transform {
     }
 
     /// `X m`: motion from A- to B-coordinates.
-    #[inline]
+    #[inline(always)]
     pub fn apply_motion(&self, m: &Motion) -> Motion {
         Motion { w: self.rotate(&m.w), v: self.rotate(&(m.v - self.r.cross(&m.w))) }
     }
 
     /// `X^-1 m`: motion from B- to A-coordinates.
-    #[inline]
+    #[inline(always)]
     pub fn inv_apply_motion(&self, m: &Motion) -> Motion {
         let w = self.rotate_back(&m.w);
         Motion { w, v: self.rotate_back(&m.v) + self.r.cross(&w) }
     }
 
     /// `X^T f`: force from B- to A-coordinates.
-    #[inline]
+    #[inline(always)]
     pub fn inv_apply_force(&self, f: &Force) -> Force {
         let ff = self.rotate_back(&f.f);
         Force { n: self.rotate_back(&f.n) + self.r.cross(&ff), f: ff }
     }
 
     /// `X^-T f`: force from A- to B-coordinates.
-    #[inline]
+    #[inline(always)]
     pub fn apply_force(&self, f: &Force) -> Force {
         Force { n: self.rotate(&(f.n - self.r.cross(&f.f))), f: self.rotate(&f.f) }
     }
 
     /// `self * other`: if `other` maps A to B and `self` maps B to C, the result maps A to C.
-    #[inline]
+    #[inline(always)]
     pub fn compose(&self, other: &Transform) -> Transform {
         let r = other.r + other.rotate_back(&self.r);
         match (self.kind, other.kind) {
@@ -339,6 +339,7 @@ impl Transform {
     }
 
     /// `X^T I X`: the inertia `ib` given in B-coordinates, in A-coordinates.
+    #[inline(always)]
     pub fn inv_apply_inertia(&self, ib: &Inertia) -> Inertia {
         // Rotate to A's orientation (origin still at B's), then shift the origin by -r.
         let h_rot = self.rotate_back(&ib.h);
@@ -379,13 +380,13 @@ impl Inertia {
     };
 
     /// `I v`, momentum of a motion.
-    #[inline]
+    #[inline(always)]
     pub fn mul_motion(&self, v: &Motion) -> Force {
         Force { n: self.i_o * v.w + self.h.cross(&v.v), f: v.v * self.m - self.h.cross(&v.w) }
     }
 
     /// Kinetic energy `v^T I v / 2`.
-    #[inline]
+    #[inline(always)]
     pub fn kinetic_energy(&self, v: &Motion) -> f64 {
         0.5 * v.dot(&self.mul_motion(v))
     }
@@ -447,13 +448,13 @@ impl ArticulatedInertia {
         ArticulatedInertia { a: i.i_o, b: hx, c: Mat3::identity() * i.m }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn mul_motion(&self, v: &Motion) -> Force {
         Force { n: self.a * v.w + self.b * v.v, f: self.b.tr_mul(&v.w) + self.c * v.v }
     }
 
     /// Subtract `u u^T / d` with `u` a force vector (the rank-one ABA update).
-    #[inline]
+    #[inline(always)]
     pub fn sub_outer(&mut self, u: &Force, dinv: f64) {
         self.a -= u.n * u.n.transpose() * dinv;
         self.b -= u.n * u.f.transpose() * dinv;
@@ -461,6 +462,7 @@ impl ArticulatedInertia {
     }
 
     /// `X^T IA X` with X mapping A to B: the inertia given in B, in A-coordinates.
+    #[inline(always)]
     pub fn inv_transform(&self, x: &Transform) -> ArticulatedInertia {
         // Rotate: blocks E^T . E (a and c are symmetric).
         let a = x.rotate_back_sym(&self.a);
