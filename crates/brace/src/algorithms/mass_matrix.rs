@@ -36,15 +36,60 @@ pub fn mass_matrix_unit_vector(model: &Model, data: &mut Data, q: &DVector<f64>,
 
 /// Composite-rigid-body algorithm: `M(q)` of the links alone into `data.mass`.
 pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
-    super::kinematics::joint_transforms(model, data, q);
+    if data.crba_in_world {
+        super::kinematics::forward_kinematics(model, data, q);
+    } else {
+        super::kinematics::joint_transforms(model, data, q);
+    }
     crba_from_kinematics(model, data);
 }
 
-/// CRBA over the transforms already in `data`.
+/// CRBA over the kinematics already in `data`: in body coordinates when every joint transform
+/// is a rotation about a coordinate axis (cheap products, [`crate::spatial::RotKind`]), else in
+/// world coordinates (independent dot products instead of chains of general transforms).
+/// Needs the joint transforms, and for the world form the world poses too
+/// ([`super::forward_kinematics`]).
 pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    crate::linalg::with_size!(model.nv(), crba_passes, model, data)
+    if data.crba_in_world {
+        crate::linalg::with_size!(model.nv(), crba_world, model, data)
+    } else {
+        crate::linalg::with_size!(model.nv(), crba_passes, model, data)
+    }
 }
 
+/// CRBA in world coordinates over the world poses in `data` (after forward kinematics):
+/// composite inertias add without transforms, and `M_ij = S_j . (I_c,i S_i)` with the joint
+/// axes in the world are independent dot products.
+#[inline(always)]
+fn crba_world(n: usize, model: &Model, data: &mut Data) {
+    use crate::spatial::{Motion, RotKind, Transform};
+    let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
+    let (ic, sw) = (&mut data.ic[..n], &mut data.s_world[..n]);
+    for i in 0..n {
+        let (rot, pos) = (&data.o_rot[i], &data.o_pos[i]);
+        let x = Transform { e: rot.transpose(), r: *pos, kind: RotKind::General };
+        ic[i] = x.inv_apply_inertia(&model.bodies[i].inertia);
+        let a = rot * model.joints[i].axis;
+        sw[i] = match model.joints[i].kind {
+            crate::model::JointKind::Revolute => Motion::new(a, pos.cross(&a)),
+            crate::model::JointKind::Prismatic => Motion::new(Default::default(), a),
+        };
+    }
+    for i in (1..n).rev() {
+        let c = ic[i];
+        ic[i - 1] = ic[i - 1] + c;
+    }
+    for i in 0..n {
+        let f = ic[i].mul_motion(&sw[i]);
+        for j in 0..=i {
+            let mij = sw[j].dot(&f);
+            mass[i * ld + j] = mij;
+            mass[j * ld + i] = mij;
+        }
+    }
+}
+
+/// CRBA in body coordinates: composite inertias carried to the parent, columns carried up.
 #[inline(always)]
 fn crba_passes(n: usize, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
@@ -64,6 +109,32 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
             let mij = s[j].dot(&f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
+        }
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::forward_kinematics;
+
+    #[test]
+    fn body_and_world_forms_agree_on_both_robots() {
+        for name in ["paper-4link.urdf", "arm7.urdf"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/robots").join(name);
+            let model = crate::model::load_robot(&path).unwrap();
+            let n = model.nv();
+            let mut data = Data::new(&model);
+            for k in 0..20 {
+                let q = DVector::from_fn(n, |i, _| ((k * 7 + i * 3) % 11) as f64 * 0.6 - 3.0);
+                forward_kinematics(&model, &mut data, &q);
+                crba_passes(n, &model, &mut data);
+                let local = data.mass.clone();
+                crba_world(n, &model, &mut data);
+                let scale = local.norm();
+                assert!((&data.mass - &local).norm() < 1e-13 * scale, "{name}: {local} vs {}", data.mass);
+            }
         }
     }
 }

@@ -305,6 +305,10 @@ fn validate_motor(m: &Motor) -> Result<(), (String, String)> {
 pub struct Data {
     /// Whether each joint's placement has no rotation (a fast path of forward kinematics).
     pub placement_is_translation: Vec<bool>,
+    /// Whether CRBA works in world coordinates: some joint transform is a general rotation (a
+    /// rotated placement or an axis off the coordinate axes), where chains of transforms cost
+    /// more than the world form's independent products.
+    pub crba_in_world: bool,
     /// Parent-to-body transforms `X_up`.
     pub xup: Vec<Transform>,
     /// Body rotation in the world (columns: body axes in world coordinates).
@@ -313,6 +317,8 @@ pub struct Data {
     pub o_pos: Vec<Vec3>,
     /// Motion subspaces (body coordinates).
     pub s: Vec<Motion>,
+    /// Motion subspaces in world coordinates (CRBA).
+    pub s_world: Vec<Motion>,
     /// Body velocities (body coordinates).
     pub v: Vec<Motion>,
     /// Body accelerations (body coordinates).
@@ -348,10 +354,12 @@ impl Data {
         let n = model.nv();
         Data {
             placement_is_translation: model.joints.iter().map(|j| j.placement.kind == RotKind::Identity).collect(),
+            crba_in_world: model.joints.iter().any(|j| j.placement.kind != RotKind::Identity || j.joint_transform(0.0).kind == RotKind::General),
             xup: vec![Transform::IDENTITY; n],
             o_rot: vec![Mat3::identity(); n],
             o_pos: vec![Vec3::zeros(); n],
             s: model.joints.iter().map(|j| j.subspace()).collect(),
+            s_world: vec![Motion::ZERO; n],
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
             c: vec![Motion::ZERO; n],
