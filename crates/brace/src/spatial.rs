@@ -334,7 +334,30 @@ impl Transform {
         match (self.kind, other.kind) {
             (RotKind::Identity, _) => Transform { e: other.e, r, kind: other.kind },
             (_, RotKind::Identity) => Transform { e: self.e, r, kind: self.kind },
-            _ => Transform { e: self.e * other.e, r, kind: RotKind::General },
+            _ => Transform { e: self.rotate_mat(&other.e), r, kind: RotKind::General },
+        }
+    }
+
+    /// `E M`: every column of `M` from A- to B-coordinates.
+    #[inline(always)]
+    pub fn rotate_mat(&self, m: &Mat3) -> Mat3 {
+        let axis = |k: usize| {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let (c, s) = (self.e[(i, i)], self.e[(i, j)]);
+            let mut out = *m;
+            for col in 0..3 {
+                let (mi, mj) = (m[(i, col)], m[(j, col)]);
+                out[(i, col)] = c * mi + s * mj;
+                out[(j, col)] = c * mj - s * mi;
+            }
+            out
+        };
+        match self.kind {
+            RotKind::General => self.e * m,
+            RotKind::Identity => *m,
+            RotKind::X => axis(0),
+            RotKind::Y => axis(1),
+            RotKind::Z => axis(2),
         }
     }
 
@@ -611,6 +634,8 @@ mod tests {
             assert!(close(&a.i_o, &b.i_o) && (a.h - b.h).norm() < 1e-14);
             let (a, b) = (ia.inv_transform(&x), ia.inv_transform(&g));
             assert!(close(&a.a, &b.a) && close(&a.b, &b.b) && close(&a.c, &b.c));
+            let m3 = rpy(0.3, -0.1, 0.8);
+            assert!(close(&x.rotate_mat(&m3), &(g.e * m3)));
             let c = x.compose(&sample_transform());
             let d = g.compose(&sample_transform());
             assert!(close(&c.e, &d.e) && (c.r - d.r).norm() < 1e-14);
