@@ -1,0 +1,115 @@
+//! The step loop allocates nothing: RK4 steps and adaptive Dormand-Prince steps of the paper's
+//! braced and unbraced systems (controller, IK, constrained motor dynamics, quadratures) under a
+//! counting global allocator.
+
+use brace::contact::{ContactLaw, Mode};
+use brace::control::PdVoltage;
+use brace::sim::integrator::{Rhs, Stages};
+use brace::sim::System;
+use brace::study::Scenario;
+use nalgebra::DVector;
+use std::alloc::{GlobalAlloc, Layout, System as SysAlloc};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    /// Allocations of this thread (the test harness runs tests on threads of their own).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+fn count() {
+    // `try_with`: the allocator may run while the thread's locals are being torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { SysAlloc.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { SysAlloc.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { SysAlloc.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper").join(name);
+    let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Scenario::load(&path, &overrides).unwrap()
+}
+
+/// Allocations made by `steps` steps of each integrator from the scenario's initial state.
+fn allocations_of_steps(s: &Scenario, steps: usize) -> [usize; 2] {
+    let f = &s.file;
+    let controller = PdVoltage::new(&s.model, s.kp.clone(), s.kd.clone(), f.controller.reading, f.path.clone(), s.ik.clone());
+    let mut sys = System::new(&s.model, &s.contacts, f.dynamics, controller, Some(s.hand));
+    let dim = sys.layout.len();
+    let n = s.model.nv();
+    let mut y = DVector::zeros(dim);
+    y.rows_mut(0, n).copy_from(&s.q0);
+    let (mut y_new, mut f0) = (DVector::zeros(dim), DVector::zeros(dim));
+    let mut stages = Stages::new(dim);
+    sys.eval(0.0, &y, &mut f0).unwrap();
+    if s.contacts.iter().any(|c| c.law == ContactLaw::Coulomb) {
+        // Sticking where the elbow is: normal and tangent rows, the rank test, an LU Schur solve.
+        sys.modes[0] = Mode::Stick { anchor: sys.cd.contacts[0].position };
+        sys.eval(0.0, &y, &mut f0).unwrap();
+        assert!(sys.cd.active_rows() >= 2);
+    }
+    stages.k[0].copy_from(&f0);
+    let mut out = [0; 2];
+    for (m, adaptive) in [false, true].into_iter().enumerate() {
+        let before = allocations();
+        let mut t = 0.0;
+        for _ in 0..steps {
+            if adaptive {
+                stages.dopri(&mut sys, t, &y, 1e-3, &mut y_new).unwrap();
+            } else {
+                stages.rk4(&mut sys, t, &y, 1e-2, &mut y_new).unwrap();
+            }
+            t += if adaptive { 1e-3 } else { 1e-2 };
+            sys.eval(t, &y_new, &mut f0).unwrap();
+            stages.k[0].copy_from(&f0);
+            y.copy_from(&y_new);
+        }
+        out[m] = allocations() - before;
+    }
+    out
+}
+
+#[test]
+fn rk4_and_dormand_prince_steps_allocate_nothing() {
+    let cases: [(&str, &[(&str, &str)]); 6] = [
+        ("sec4.1-braced.toml", &[]),
+        ("sec4.1-unbraced.toml", &[]),
+        ("sec4.2-condition-1.toml", &[]),
+        ("sec4.3-farthest-r0.30.toml", &[]),
+        ("sec4.1-braced.toml", &[("controller.reading", "nominal")]),
+        ("sec4.1-braced.toml", &[("contact.law", "coulomb"), ("dynamics.solver", "augmented"), ("dynamics.mass_matrix", "unit-vector")]),
+    ];
+    for (name, overrides) in cases {
+        let s = scenario(name, overrides);
+        let [rk4, dopri] = allocations_of_steps(&s, 200);
+        assert_eq!((rk4, dopri), (0, 0), "{name} {overrides:?}: {rk4} allocations in 200 RK4 steps, {dopri} in 200 Dormand-Prince steps");
+    }
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // The test above can fail: an allocation in the loop is counted.
+    let before = allocations();
+    let v: Vec<f64> = std::hint::black_box(vec![1.0; 16]);
+    assert!(allocations() > before && v.len() == 16);
+}
