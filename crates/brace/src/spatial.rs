@@ -81,6 +81,12 @@ impl std::ops::AddAssign for Motion {
 }
 
 impl Force {
+    /// Coordinate `k` of `(n, f)`, 0..6.
+    #[inline(always)]
+    pub fn coord(&self, k: usize) -> f64 {
+        if k < 3 { self.n[k] } else { self.f[k - 3] }
+    }
+
     /// Scalar product with a motion (power).
     #[inline(always)]
     pub fn dot_motion(&self, m: &Motion) -> f64 {
@@ -370,12 +376,20 @@ impl Transform {
         // Parallel-axis shift by r, written with first moments: I_A = I' - [r][h'] - [h_A][r].
         let h_new = h_rot + self.r * ib.m;
         // With [a][b] = b a^T - (a . b) 1: I_A = I' - h' r^T - r h_A^T + (r . h' + r . h_A) 1.
+        // Symmetric: six entries formed, three mirrored.
         let r = &self.r;
-        let mut i_new = i_rot - h_rot * r.transpose() - r * h_new.transpose();
         let d = r.dot(&h_rot) + r.dot(&h_new);
-        i_new[(0, 0)] += d;
-        i_new[(1, 1)] += d;
-        i_new[(2, 2)] += d;
+        let mut i_new = i_rot;
+        for a in 0..3 {
+            for b in a..3 {
+                let mut v = i_rot[(a, b)] - h_rot[a] * r[b] - r[a] * h_new[b];
+                if a == b {
+                    v += d;
+                }
+                i_new[(a, b)] = v;
+                i_new[(b, a)] = v;
+            }
+        }
         Inertia { m: ib.m, h: h_new, i_o: i_new }
     }
 }

@@ -101,12 +101,17 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
         let up = xup[i].inv_apply_inertia(&ic[i]);
         ic[i - 1] = ic[i - 1] + up;
     }
+    let single = &data.s_single[..n];
+    let s_dot = |j: usize, f: &crate::spatial::Force| match single[j] {
+        Some((k, sign)) => sign * f.coord(k),
+        None => s[j].dot(f),
+    };
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
-        mass[i * ld + i] = s[i].dot(&f);
+        mass[i * ld + i] = s_dot(i, &f);
         for j in (0..i).rev() {
             f = xup[j + 1].inv_apply_force(&f);
-            let mij = s[j].dot(&f);
+            let mij = s_dot(j, &f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
         }

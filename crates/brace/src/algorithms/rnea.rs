@@ -83,7 +83,10 @@ pub(crate) fn bias_from_kinematics(model: &Model, data: &mut Data, out: &mut DVe
         data.f[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
     }
     for i in (0..n).rev() {
-        out[i] = data.s[i].dot(&data.f[i]);
+        out[i] = match data.s_single[i] {
+            Some((k, sign)) => sign * data.f[i].coord(k),
+            None => data.s[i].dot(&data.f[i]),
+        };
         if i > 0 {
             let fp = data.xup[i].inv_apply_force(&data.f[i]);
             data.f[i - 1] += fp;

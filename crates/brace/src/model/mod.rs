@@ -300,6 +300,16 @@ fn validate_motor(m: &Motor) -> Result<(), (String, String)> {
     Ok(())
 }
 
+/// `Some((k, sign))` when `s = sign * e_k` over the six coordinates `(w, v)`.
+fn single_coordinate(s: &Motion) -> Option<(usize, f64)> {
+    let c = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z];
+    let nonzero: Vec<usize> = (0..6).filter(|&k| c[k] != 0.0).collect();
+    match nonzero[..] {
+        [k] if c[k].abs() == 1.0 => Some((k, c[k])),
+        _ => None,
+    }
+}
+
 /// Preallocated workspace of the algorithms. Nothing allocates after [`Data::new`].
 #[derive(Clone, Debug)]
 pub struct Data {
@@ -317,6 +327,9 @@ pub struct Data {
     pub o_pos: Vec<Vec3>,
     /// Motion subspaces (body coordinates).
     pub s: Vec<Motion>,
+    /// Where a subspace is `sign * e_k` (a joint along a coordinate axis): `(k, sign)`, `k` in
+    /// 0..6 over `(w, v)`. Then `S . f` is one coordinate of `f`.
+    pub s_single: Vec<Option<(usize, f64)>>,
     /// Motion subspaces in world coordinates (CRBA).
     pub s_world: Vec<Motion>,
     /// Body velocities (body coordinates).
@@ -360,6 +373,7 @@ impl Data {
             o_pos: vec![Vec3::zeros(); n],
             s: model.joints.iter().map(|j| j.subspace()).collect(),
             s_world: vec![Motion::ZERO; n],
+            s_single: model.joints.iter().map(|j| single_coordinate(&j.subspace())).collect(),
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
             c: vec![Motion::ZERO; n],
