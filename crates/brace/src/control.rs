@@ -129,15 +129,27 @@ impl PdVoltage {
     }
 }
 
-impl Controller for PdVoltage {
-    fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, _i: &DVector<f64>, u: &mut DVector<f64>) {
+impl PdVoltage {
+    /// Eq (31)/(34) at `t`, from `kin` when given and the IK can use it.
+    #[allow(clippy::too_many_arguments)]
+    fn input_at(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, kin: Option<&crate::model::Data>, u: &mut DVector<f64>) {
         let target = self.path.sample(t);
         self.last_target = (t, target.pos);
-        let r = match self.reading {
+        let from_kin = match (self.reading, kin) {
+            (Eq34Reading::Measured, Some(kin)) => self.ik.desired_from_kinematics(model, kin, &target, &mut self.desired),
+            _ => None,
+        };
+        let r = from_kin.unwrap_or_else(|| match self.reading {
             Eq34Reading::Measured => self.ik.desired(model, &mut self.data, q.as_slice(), qd.as_slice(), &target, &mut self.desired),
             Eq34Reading::Nominal => self.ik.desired_nominal(model, &mut self.data, &target, &mut self.desired),
-        };
+        });
         self.voltages(r, q, qd, u);
+    }
+}
+
+impl Controller for PdVoltage {
+    fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, _i: &DVector<f64>, u: &mut DVector<f64>) {
+        self.input_at(model, t, q, qd, None, u)
     }
 
     fn input_with_kinematics(
@@ -146,19 +158,11 @@ impl Controller for PdVoltage {
         t: f64,
         q: &DVector<f64>,
         qd: &DVector<f64>,
-        i: &DVector<f64>,
+        _i: &DVector<f64>,
         kin: &crate::model::Data,
         u: &mut DVector<f64>,
     ) {
-        if self.reading == Eq34Reading::Measured {
-            let target = self.path.sample(t);
-            if let Some(r) = self.ik.desired_from_kinematics(model, kin, &target, &mut self.desired) {
-                self.last_target = (t, target.pos);
-                self.voltages(r, q, qd, u);
-                return;
-            }
-        }
-        self.input(model, t, q, qd, i, u)
+        self.input_at(model, t, q, qd, Some(kin), u)
     }
 
     fn hand_target(&self, t: f64) -> Option<Vec3> {

@@ -14,7 +14,7 @@
 
 use crate::algorithms::kinematics::{forward_kinematics, point_jacobian, point_position, point_velocity, update_kinematics};
 use crate::model::{Data, JointKind, Model};
-use crate::spatial::{Mat3, Vec3};
+use crate::spatial::{Mat3, Transform, Vec3};
 use crate::trajectory::PathPoint;
 use nalgebra::DVector;
 use std::f64::consts::PI;
@@ -303,9 +303,10 @@ impl PlanarBase {
     fn from_kinematics(model: &Model, kin: &Data, k: usize) -> PlanarBase {
         let base = kin.o_pos[k];
         let base_vel = point_velocity(kin, k, &Vec3::zeros());
-        let (parent_rot, alpha_dot) =
-            if k == 0 { (Mat3::identity(), 0.0) } else { (kin.o_rot[k - 1], (kin.o_rot[k - 1] * kin.v[k - 1].w).z) };
-        let rot_k0 = model.joints[k].placement.world_rotation(&parent_rot);
+        // k >= 1: some body is braced (SubChainIk::new).
+        let (parent_rot, alpha_dot) = (kin.o_rot[k - 1], (kin.o_rot[k - 1] * kin.v[k - 1].w).z);
+        let placement = Transform { kind: crate::spatial::RotKind::General, ..model.joints[k].placement };
+        let rot_k0 = placement.world_rotation(&parent_rot);
         let a = rot_k0 * model.joints[k + 1].placement.r;
         let len = planar_norm(a.x, a.y);
         PlanarBase { base, base_vel, alpha_dir: [a.x / len, a.y / len], alpha_dot }

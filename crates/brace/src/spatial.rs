@@ -157,7 +157,8 @@ pub struct Transform {
     pub e: Mat3,
     /// B's origin in A-coordinates.
     pub r: Vec3,
-    /// What `e` is (products use its zeros); [`RotKind::General`] is always correct.
+    /// What `e` is (products use its zeros); [`RotKind::General`] is always correct. Whoever
+    /// sets `e` by hand sets this too: [`Transform::new`] does it from the matrix.
     pub kind: RotKind,
 }
 
@@ -231,11 +232,17 @@ impl Transform {
         kind: RotKind::Identity,
     };
 
+    /// The transform with rotation `e` (A- to B-coordinates) and B's origin `r` (in A), its
+    /// kind Identity for the identity matrix and General otherwise.
+    pub fn new(e: Mat3, r: Vec3) -> Self {
+        let kind = if e == Mat3::identity() { RotKind::Identity } else { RotKind::General };
+        Transform { e, r, kind }
+    }
+
     /// Frame B placed in A at `r` (A-coordinates) with its axes `rot` (columns are B's axes in A),
     /// the URDF convention of a joint origin.
     pub fn from_placement(rot: Mat3, r: Vec3) -> Self {
-        let kind = if rot == Mat3::identity() { RotKind::Identity } else { RotKind::General };
-        Transform { e: rot.transpose(), r, kind }
+        Transform::new(rot.transpose(), r)
     }
 
     /// `E v`: a vector from A- to B-coordinates.

@@ -166,6 +166,31 @@ proptest! {
     }
 
     #[test]
+    fn contact_point_accelerations_are_the_derivative_of_their_velocities((model, contacts, q, qd, i, u) in random_contact_case()) {
+        // Every other contact open: closed and open points both report J q-ddot + J-dot q-dot.
+        let modes: Vec<Mode> = (0..contacts.len()).map(|c| if c % 2 == 0 { Mode::Bilateral } else { Mode::Open }).collect();
+        let mut data = Data::new(&model);
+        let mut cd = ConstrainedData::new(&model, contacts.len());
+        let o = ConstrainedOptions { baumgarte: 10.0, ..Default::default() };
+        prop_assume!(constrained_dynamics(&model, &mut data, &mut cd, &contacts, &modes, &o, &q, &qd, &i, &u).is_ok());
+        let qdd = cd.qdd.clone();
+        prop_assume!(qdd.amax() < 1e4);
+        // Along q(t) = q + t qd + t^2/2 qdd the point velocity changes at the point's acceleration.
+        let velocity = |t: f64, data: &mut Data, c: &Contact| {
+            let qt = &q + &qd * t + &qdd * (0.5 * t * t);
+            let qdt = &qd + &qdd * t;
+            update_kinematics(&model, data, &qt, &qdt);
+            point_velocity(data, c.body, &c.point)
+        };
+        let h = 1e-5;
+        for (c, contact) in contacts.iter().enumerate() {
+            let fd = (velocity(h, &mut data, contact) - velocity(-h, &mut data, contact)) / (2.0 * h);
+            let a = cd.contacts[c].acceleration;
+            prop_assert!((fd - a).norm() <= 1e-6 * (1.0 + a.norm()), "contact {c} ({:?}): {a:?} vs finite difference {fd:?}", modes[c]);
+        }
+    }
+
+    #[test]
     fn power_identities_hold_at_every_evaluation((model, contacts, q, qd, i, u) in random_contact_case()) {
         let modes = vec![Mode::Bilateral; contacts.len()];
         let mut data = Data::new(&model);
@@ -677,4 +702,33 @@ fn painleve_paradox_is_reported_with_time_and_state() {
     let errs: Vec<String> = [-1.0, 1.0].iter().filter_map(|&vx| run(1.5 * threshold, vx).err().map(|e| e.to_string())).collect();
     assert_eq!(errs.len(), 1, "exactly one sliding direction is inconsistent: {errs:?}");
     assert!(errs[0].contains("Painleve") && errs[0].contains("t = ") && errs[0].contains("q = "), "{}", errs[0]);
+}
+
+#[test]
+fn the_controller_gives_the_same_voltages_from_the_dynamics_kinematics() {
+    use brace::control::{Controller, PdVoltage};
+    for reading in ["measured", "nominal"] {
+        let path = repo_path("scenarios/paper/sec4.1-braced.toml");
+        let s = brace::study::Scenario::load(&path, &[("controller.reading".into(), reading.into())]).unwrap();
+        let f = &s.file;
+        let mk = || PdVoltage::new(&s.model, s.kp.clone(), s.kd.clone(), f.controller.reading, f.path.clone(), s.ik.clone());
+        let (mut a, mut b) = (mk(), mk());
+        let n = s.model.nv();
+        let mut kin = Data::new(&s.model);
+        let (mut ua, mut ub) = (DVector::zeros(n), DVector::zeros(n));
+        for k in 0..100 {
+            let t = 0.1 * k as f64;
+            // States near the braced pose, moving.
+            let q = DVector::from_fn(n, |j, _| s.q0[j] + 0.05 * ((k * 3 + j * 7) as f64).sin());
+            let qd = DVector::from_fn(n, |j, _| 0.5 * ((k * 5 + j * 11) as f64).cos());
+            let i = DVector::zeros(n);
+            a.input(&s.model, t, &q, &qd, &i, &mut ua);
+            update_kinematics(&s.model, &mut kin, &q, &qd);
+            b.input_with_kinematics(&s.model, t, &q, &qd, &i, &kin, &mut ub);
+            for j in 0..n {
+                assert!((ua[j] - ub[j]).abs() <= 1e-9 * (1.0 + ua[j].abs()), "{reading}, t {t}, joint {j}: {} vs {}", ua[j], ub[j]);
+            }
+            assert_eq!(a.status(), b.status());
+        }
+    }
 }

@@ -210,7 +210,9 @@ pub fn constrained_dynamics(
 
 /// [`constrained_dynamics`] with the kinematics of `(q, qd)` already in `data`
 /// ([`update_kinematics`] at the same state), as the simulator computes them once per evaluation
-/// for the controller and the dynamics.
+/// for the controller and the dynamics. Leaves the kinematics (`o_rot`, `o_pos`, `v`, `c`,
+/// `a_bias`) of the state in `data`; `a` and `f` are the bias pass's (`q-ddot = 0`, gravity
+/// included) and the contact Jacobians are in `cd.jacobians`.
 #[allow(clippy::too_many_arguments)]
 pub fn constrained_dynamics_from_kinematics(
     model: &Model,
@@ -533,7 +535,7 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
             rz += cd.rows[(0, k)] * cd.qdd[k];
             ry += cd.rows[(0, k)] * cd.y[(k, 0)];
         }
-        if !(ry.abs() > 0.0) {
+        if !(ry.abs() > 0.0 && ry.is_finite()) {
             return Err(DynamicsError::Singular { what: format!("Schur complement on the contact rows, pivot {:.3e}", ry.abs()) });
         }
         let lambda = (cd.gamma[0] - rz) / ry;

@@ -13,7 +13,8 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
         data.xup[i] = if data.placement_is_translation[i] {
             crate::spatial::Transform { e: xj.e, r: joint.placement.r + xj.r, kind: xj.kind }
         } else {
-            xj.compose(&joint.placement)
+            // A rotated placement: a general rotation, whatever its kind field says.
+            xj.compose(&crate::spatial::Transform { kind: crate::spatial::RotKind::General, ..joint.placement })
         };
     }
 }

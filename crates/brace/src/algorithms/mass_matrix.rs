@@ -57,7 +57,7 @@ pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
     }
 }
 
-/// CRBA in world coordinates over the world poses in `data` (after forward kinematics):
+/// CRBA in world orientation over the world poses in `data` (after forward kinematics):
 /// composite inertias add without transforms, and `M_ij = S_j . (I_c,i S_i)` with the joint
 /// axes in the world are independent dot products.
 #[inline(always)]
@@ -65,8 +65,11 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
     use crate::spatial::{Motion, RotKind, Transform};
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
     let (ic, sw) = (&mut data.ic[..n], &mut data.s_world[..n]);
+    // About the first joint's origin rather than the world's: a base far from the origin would
+    // otherwise bring m |p|^2 terms that cancel in every entry.
+    let origin = data.o_pos[0];
     for i in 0..n {
-        let (rot, pos) = (&data.o_rot[i], &data.o_pos[i]);
+        let (rot, pos) = (&data.o_rot[i], &(data.o_pos[i] - origin));
         let x = Transform { e: rot.transpose(), r: *pos, kind: RotKind::General };
         ic[i] = x.inv_apply_inertia(&model.bodies[i].inertia);
         let a = rot * model.joints[i].axis;

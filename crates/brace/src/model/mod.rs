@@ -215,7 +215,7 @@ impl Model {
         // The placement's rotation kind follows its matrix, whoever built it.
         let mut joints = joints;
         for j in &mut joints {
-            j.placement.kind = if j.placement.e == Mat3::identity() { RotKind::Identity } else { RotKind::General };
+            j.placement = Transform::new(j.placement.e, j.placement.r);
         }
         let n = joints.len();
         let jm = DVector::from_iterator(n, motors.iter().map(|m| m.map_or(0.0, |m| m.jm())));
@@ -366,8 +366,12 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let n = model.nv();
         Data {
-            placement_is_translation: model.joints.iter().map(|j| j.placement.kind == RotKind::Identity).collect(),
-            crba_in_world: model.joints.iter().any(|j| j.placement.kind != RotKind::Identity || j.joint_transform(0.0).kind == RotKind::General),
+            // From the matrices, not the kinds: the fields are public and could be edited.
+            placement_is_translation: model.joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
+            crba_in_world: model
+                .joints
+                .iter()
+                .any(|j| j.placement.e != Mat3::identity() || j.joint_transform(0.0).kind == RotKind::General),
             xup: vec![Transform::IDENTITY; n],
             o_rot: vec![Mat3::identity(); n],
             o_pos: vec![Vec3::zeros(); n],

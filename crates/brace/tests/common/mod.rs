@@ -26,12 +26,30 @@ fn vec3(lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
     [lo..hi, lo..hi, lo..hi]
 }
 
+/// A joint axis: half the time a signed coordinate axis (the fast rotation kinds and the
+/// one-coordinate subspaces), else any direction.
+fn axis() -> impl Strategy<Value = [f64; 3]> {
+    prop_oneof![
+        (0usize..3, prop::bool::ANY).prop_map(|(k, neg)| {
+            let mut a = [0.0; 3];
+            a[k] = if neg { -1.0 } else { 1.0 };
+            a
+        }),
+        vec3(-1.0, 1.0).prop_filter("nonzero axis", |a| Vec3::from(*a).norm() > 0.1),
+    ]
+}
+
+/// Placement angles: half the time none (a translation-only placement).
+fn placement_rpy() -> impl Strategy<Value = [f64; 3]> {
+    prop_oneof![Just([0.0; 3]), vec3(-3.0, 3.0)]
+}
+
 pub fn link_params() -> impl Strategy<Value = LinkParams> {
     (
         prop::bool::weighted(0.25),
-        vec3(-1.0, 1.0).prop_filter("nonzero axis", |a| Vec3::from(*a).norm() > 0.1),
+        axis(),
         (0.05f64..1.0, vec3(-1.0, 1.0).prop_filter("dir", |a| Vec3::from(*a).norm() > 0.1)),
-        vec3(-3.0, 3.0),
+        placement_rpy(),
         0.1f64..10.0,
         vec3(-0.5, 0.5),
         vec3(0.0005, 0.05),
@@ -106,9 +124,16 @@ pub fn build_model(links: &[LinkParams], gravity: Vec3) -> Model {
     Model::new("random", "random".into(), bodies, joints, motors, gravity, vec![]).expect("valid random model")
 }
 
+/// Random chains of 1 to 10 links (beyond the sizes the solvers specialise), the base sometimes
+/// far from the world origin.
 pub fn robot() -> impl Strategy<Value = Model> {
-    (prop::collection::vec(link_params(), 1..=7), vec3(-10.0, 10.0))
-        .prop_map(|(links, g)| build_model(&links, Vec3::from(g)))
+    (prop::collection::vec(link_params(), 1..=10), vec3(-10.0, 10.0), prop_oneof![Just([0.0; 3]), vec3(-50.0, 50.0)])
+        .prop_map(|(mut links, g, base)| {
+            for k in 0..3 {
+                links[0].xyz[k] += base[k];
+            }
+            build_model(&links, Vec3::from(g))
+        })
 }
 
 /// A model with a random state (q, qd, qdd, tau) of matching size.
