@@ -22,15 +22,14 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
 /// Joint transforms `X_up` and world placements of every body.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     joint_transforms(model, data, q);
-    for i in 0..model.nv() {
-        let xup = &data.xup[i];
-        let (rot, pos) = if i == 0 {
-            (xup.world_rotation(&Mat3::identity()), xup.r)
-        } else {
-            (xup.world_rotation(&data.o_rot[i - 1]), data.o_pos[i - 1] + data.o_rot[i - 1] * xup.r)
-        };
-        data.o_rot[i] = rot;
-        data.o_pos[i] = pos;
+    let n = model.nv();
+    let (xup, o_rot, o_pos) = (&data.xup[..n], &mut data.o_rot[..n], &mut data.o_pos[..n]);
+    let (mut rot, mut pos) = (Mat3::identity(), Vec3::zeros());
+    for i in 0..n {
+        pos += rot * xup[i].r;
+        rot = xup[i].world_rotation(&rot);
+        o_rot[i] = rot;
+        o_pos[i] = pos;
     }
 }
 
@@ -44,16 +43,19 @@ pub fn update_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &
 /// Body velocities, velocity-product and bias accelerations from the transforms already in
 /// `data` (after [`forward_kinematics`] at the same `q`).
 pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
-    for i in 0..model.nv() {
-        let vj = data.s[i].scale(qd[i]);
-        let (v, a) = if i == 0 {
-            (vj, Motion::ZERO)
-        } else {
-            (data.xup[i].apply_motion(&data.v[i - 1]) + vj, data.xup[i].apply_motion(&data.a_bias[i - 1]))
-        };
-        data.c[i] = v.cross_motion(&vj);
-        data.v[i] = v;
-        data.a_bias[i] = a + data.c[i];
+    let n = model.nv();
+    let (xup, s) = (&data.xup[..n], &data.s[..n]);
+    let (vel, c, a_bias) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
+    let qd = &qd.as_slice()[..n];
+    let (mut v, mut a) = (Motion::ZERO, Motion::ZERO);
+    for i in 0..n {
+        let vj = s[i].scale(qd[i]);
+        v = xup[i].apply_motion(&v) + vj;
+        let ci = v.cross_motion(&vj);
+        a = xup[i].apply_motion(&a) + ci;
+        vel[i] = v;
+        c[i] = ci;
+        a_bias[i] = a;
     }
 }
 

@@ -1,7 +1,7 @@
 //! Recursive Newton-Euler inverse dynamics, paper Eq (27).
 
 use crate::model::{Data, Model};
-use crate::spatial::Motion;
+use crate::spatial::{Force, Motion};
 use nalgebra::DVector;
 
 /// The two passes of RNEA over the transforms already in `data.xup`: `tau = M qdd + h + g`
@@ -72,25 +72,32 @@ pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &
 /// `h + g` from the velocities already in `data` ([`super::velocity_kinematics`]): the RNEA at
 /// `qdd = 0` without recomputing the kinematics. Overwrites `data.a` and `data.f`.
 pub(crate) fn bias_from_kinematics(model: &Model, data: &mut Data, out: &mut DVector<f64>) {
-    let n = model.nv();
-    let a0 = Motion::new(Default::default(), -model.gravity);
+    crate::linalg::with_size!(model.nv(), bias_passes, model, data, out.as_mut_slice())
+}
+
+/// The two passes of [`bias_from_kinematics`], the parent's acceleration and the child's force
+/// carried in locals rather than through memory.
+#[inline(always)]
+fn bias_passes(n: usize, model: &Model, data: &mut Data, out: &mut [f64]) {
+    let (xup, c, v, s, single) = (&data.xup[..n], &data.c[..n], &data.v[..n], &data.s[..n], &data.s_single[..n]);
+    let (acc, force) = (&mut data.a[..n], &mut data.f[..n]);
+    let bodies = &model.bodies[..n];
+    let mut a = Motion::new(Default::default(), -model.gravity);
     for i in 0..n {
-        let a_parent = if i == 0 { a0 } else { data.a[i - 1] };
-        let a = data.xup[i].apply_motion(&a_parent) + data.c[i];
-        let inertia = &model.bodies[i].inertia;
-        let v = data.v[i];
-        data.a[i] = a;
-        data.f[i] = inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v));
+        a = xup[i].apply_motion(&a) + c[i];
+        let inertia = &bodies[i].inertia;
+        acc[i] = a;
+        force[i] = inertia.mul_motion(&a) + v[i].cross_force(&inertia.mul_motion(&v[i]));
     }
+    let mut carry = Force::ZERO;
     for i in (0..n).rev() {
-        out[i] = match data.s_single[i] {
-            Some((k, sign)) => sign * data.f[i].coord(k),
-            None => data.s[i].dot(&data.f[i]),
+        let f = force[i] + carry;
+        force[i] = f;
+        out[i] = match single[i] {
+            Some((k, sign)) => sign * f.coord(k),
+            None => s[i].dot(&f),
         };
-        if i > 0 {
-            let fp = data.xup[i].inv_apply_force(&data.f[i]);
-            data.f[i - 1] += fp;
-        }
+        carry = xup[i].inv_apply_force(&f);
     }
 }
 
