@@ -79,6 +79,31 @@ fn two_link_planar_matches_closed_form_m_h_g() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn planar_paths_equal_the_spatial_algorithms((model, q, qd, qdd) in planar_robot_and_state()) {
+        let n = model.nv();
+        let mut planar = Data::new(&model);
+        prop_assert!(planar.planar, "the generator builds planar chains");
+        let mut spatial = Data::new(&model);
+        spatial.planar = false;
+        crba(&model, &mut planar, &q);
+        crba(&model, &mut spatial, &q);
+        let scale = spatial.mass.norm();
+        prop_assert!((&planar.mass - &spatial.mass).norm() <= 1e-12 * scale, "M {} vs {}", planar.mass, spatial.mass);
+        let (mut hp, mut hs) = (DVector::zeros(n), DVector::zeros(n));
+        nonlinear_effects(&model, &mut planar, &q, &qd, &mut hp);
+        nonlinear_effects(&model, &mut spatial, &q, &qd, &mut hs);
+        let hscale = 1.0 + hs.amax() + scale * qd.amax().powi(2);
+        prop_assert!((&hp - &hs).amax() <= 1e-11 * hscale, "h + g {} vs {}", hp, hs);
+        let tp = rnea(&model, &mut planar, &q, &qd, &qdd).clone();
+        let ts = rnea(&model, &mut spatial, &q, &qd, &qdd).clone();
+        prop_assert!((&tp - &ts).amax() <= 1e-11 * (hscale + scale * qdd.amax()), "rnea {} vs {}", tp, ts);
+    }
+}
+
+proptest! {
     #![proptest_config(ProptestConfig { cases: 256, .. ProptestConfig::default() })]
 
     #[test]

@@ -212,7 +212,7 @@ pub fn constrained_dynamics(
 /// ([`update_kinematics`] at the same state), as the simulator computes them once per evaluation
 /// for the controller and the dynamics. Leaves the kinematics (`o_rot`, `o_pos`, `v`, `c`,
 /// `a_bias`) of the state in `data`; `a` and `f` are the bias pass's (`q-ddot = 0`, gravity
-/// included) and the contact Jacobians are in `cd.jacobians`.
+/// included, or untouched on the planar path) and the contact Jacobians are in `cd.jacobians`.
 #[allow(clippy::too_many_arguments)]
 pub fn constrained_dynamics_from_kinematics(
     model: &Model,
@@ -242,7 +242,7 @@ pub fn constrained_dynamics_from_kinematics(
         }
     }
     cd.mass.copy_from(&data.mass);
-    bias_from_kinematics(model, data, &mut cd.bias);
+    bias_from_kinematics(model, data, qd, &mut cd.bias);
 
     // Motor side: effective current, current rate, link-side input torque.
     for k in 0..n {

@@ -2,6 +2,7 @@
 //! inverse dynamics once per column, and Featherstone's composite-rigid-body algorithm (CRBA).
 //! Both write the full symmetric matrix into `data.mass`.
 
+use super::planar::{crba as planar_crba, forward_kinematics as planar_fk};
 use super::rnea::rnea_passes;
 use crate::model::{Data, Model};
 use nalgebra::DVector;
@@ -35,8 +36,11 @@ pub fn mass_matrix_unit_vector(model: &Model, data: &mut Data, q: &DVector<f64>,
 }
 
 /// Composite-rigid-body algorithm: `M(q)` of the links alone into `data.mass`.
+/// On a planar chain it leaves the world poses in `data`, not the joint transforms.
 pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
-    if data.crba_in_world {
+    if data.planar {
+        crate::linalg::with_size!(model.nv(), planar_fk, model, data, q.as_slice());
+    } else if data.crba_in_world {
         super::kinematics::forward_kinematics(model, data, q);
     } else {
         super::kinematics::joint_transforms(model, data, q);
@@ -44,13 +48,16 @@ pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
     crba_from_kinematics(model, data);
 }
 
-/// CRBA over the kinematics already in `data`: in body coordinates when every joint transform
-/// is a rotation about a coordinate axis (cheap products, [`crate::spatial::RotKind`]), else in
-/// world coordinates (independent dot products instead of chains of general transforms).
+/// CRBA over the kinematics already in `data`: on planar vectors for a planar chain
+/// ([`Data::planar`]), in body coordinates when every joint transform is a rotation about a
+/// coordinate axis (cheap products, [`crate::spatial::RotKind`]), else in world coordinates
+/// (independent dot products instead of chains of general transforms).
 /// Needs the joint transforms, and for the world form the world poses too
 /// ([`super::forward_kinematics`]).
 pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    if data.crba_in_world {
+    if data.planar {
+        crate::linalg::with_size!(model.nv(), planar_crba, model, data)
+    } else if data.crba_in_world {
         crate::linalg::with_size!(model.nv(), crba_world, model, data)
     } else {
         crate::linalg::with_size!(model.nv(), crba_passes, model, data)

@@ -5,6 +5,7 @@ pub mod constrained;
 pub mod energy;
 pub mod kinematics;
 pub mod mass_matrix;
+pub(crate) mod planar;
 pub mod rnea;
 
 pub use aba::aba;

@@ -1,5 +1,6 @@
 //! Recursive Newton-Euler inverse dynamics, paper Eq (27).
 
+use super::planar::{forward_kinematics as planar_fk, rnea as planar_rnea};
 use crate::model::{Data, Model};
 use crate::spatial::{Force, Motion};
 use nalgebra::DVector;
@@ -40,7 +41,16 @@ pub(crate) fn rnea_passes(model: &Model, data: &mut Data, qd: Option<&DVector<f6
 }
 
 /// Inverse dynamics of the links alone, `tau = M(q) qdd + h(q, qd) + g(q)`, into `data.tau`.
+/// A planar chain ([`Data::planar`]) runs on planar vectors and leaves the world poses in `data`
+/// (not the joint transforms, body velocities or accelerations).
 pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>) -> &'a DVector<f64> {
+    if data.planar {
+        crate::linalg::with_size!(model.nv(), planar_fk, model, data, q.as_slice());
+        let mut tau = std::mem::take(&mut data.tau);
+        crate::linalg::with_size!(model.nv(), planar_rnea, model, data, qd.as_slice(), Some(qdd.as_slice()), true, tau.as_mut_slice());
+        data.tau = tau;
+        return &data.tau;
+    }
     super::kinematics::joint_transforms(model, data, q);
     rnea_passes(model, data, Some(qd), qdd, true);
     &data.tau
@@ -66,12 +76,15 @@ pub fn rnea_with_motors<'a>(
 /// (as [`super::update_kinematics`]).
 pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &DVector<f64>, out: &mut DVector<f64>) {
     super::update_kinematics(model, data, q, qd);
-    bias_from_kinematics(model, data, out);
+    bias_from_kinematics(model, data, qd, out);
 }
 
 /// `h + g` from the velocities already in `data` ([`super::velocity_kinematics`]): the RNEA at
 /// `qdd = 0` without recomputing the kinematics. Overwrites `data.a` and `data.f`.
-pub(crate) fn bias_from_kinematics(model: &Model, data: &mut Data, out: &mut DVector<f64>) {
+pub(crate) fn bias_from_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>, out: &mut DVector<f64>) {
+    if data.planar {
+        return super::planar::bias(model, data, qd, out);
+    }
     crate::linalg::with_size!(model.nv(), bias_passes, model, data, out.as_mut_slice())
 }
 

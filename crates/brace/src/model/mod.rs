@@ -319,6 +319,11 @@ pub struct Data {
     /// rotated placement or an axis off the coordinate axes), where chains of transforms cost
     /// more than the world form's independent products.
     pub crba_in_world: bool,
+    /// Whether the chain is planar (every body turning about the world z axis or sliding in the
+    /// x-y plane): then CRBA, the bias and RNEA run on three-coordinate planar vectors
+    /// (`algorithms/planar.rs`), with exactly the spatial algorithms' results.
+    pub planar: bool,
+    pub(crate) planar_data: crate::algorithms::planar::PlanarData,
     /// Parent-to-body transforms `X_up`.
     pub xup: Vec<Transform>,
     /// Body rotation in the world (columns: body axes in world coordinates).
@@ -377,6 +382,8 @@ impl Data {
             o_pos: vec![Vec3::zeros(); n],
             s: model.joints.iter().map(|j| j.subspace()).collect(),
             s_world: vec![Motion::ZERO; n],
+            planar: crate::algorithms::planar::is_planar(model),
+            planar_data: crate::algorithms::planar::PlanarData::new(n),
             s_single: model.joints.iter().map(|j| single_coordinate(&j.subspace())).collect(),
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],

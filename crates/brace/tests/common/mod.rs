@@ -161,3 +161,36 @@ pub fn repo_path(rel: &str) -> std::path::PathBuf {
 pub fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(0.0, |m, x| m.max(x.abs()))
 }
+
+/// A random planar chain (revolute joints about +-z, prismatic joints in the x-y plane,
+/// placements turning about z with any offset along z) with full 3D inertias (products I_xz,
+/// I_yz) and gravity with a z component, and a state: the planar fast paths must ignore exactly
+/// what the joints do not feel.
+pub fn planar_robot_and_state() -> impl Strategy<Value = (Model, DVector<f64>, DVector<f64>, DVector<f64>)> {
+    let link = (link_params(), prop::bool::ANY, -3.0f64..3.0, prop::bool::weighted(0.5)).prop_map(|(mut l, neg, yaw, turned)| {
+        l.axis = if l.prismatic {
+            let a = Vec3::new(l.axis[0], l.axis[1], 0.0);
+            if a.norm() > 0.1 { a.into() } else { [1.0, 0.0, 0.0] }
+        } else if neg {
+            [0.0, 0.0, -1.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        l.rpy = [0.0, 0.0, if turned { yaw } else { 0.0 }];
+        l
+    });
+    (prop::collection::vec(link, 1..=10), vec3(-10.0, 10.0), prop_oneof![Just([0.0; 3]), vec3(-50.0, 50.0)]).prop_flat_map(|(mut links, g, base)| {
+        for k in 0..3 {
+            links[0].xyz[k] += base[k];
+        }
+        let m = build_model(&links, Vec3::from(g));
+        let n = m.nv();
+        (
+            Just(m),
+            prop::collection::vec(-3.0f64..3.0, n),
+            prop::collection::vec(-2.0f64..2.0, n),
+            prop::collection::vec(-5.0f64..5.0, n),
+        )
+            .prop_map(|(m, q, qd, qdd)| (m, DVector::from_vec(q), DVector::from_vec(qd), DVector::from_vec(qdd)))
+    })
+}

@@ -1,0 +1,237 @@
+//! Exact fast paths for planar chains: every revolute joint about the world z axis (either
+//! sign), every prismatic joint in the x-y plane, every placement a rotation about z at most.
+//! Every body then keeps its z axis along the world's and moves in the plane, and only three of
+//! the six spatial coordinates carry the joint-space quantities: the angular rate about z and
+//! the velocity in the plane (Featherstone's planar vectors, Sec 2.16). Gravity along z, the
+//! products of inertia `I_xz`, `I_yz` and the out-of-plane moments load only the joint
+//! constraints, never a joint's axis, so `M`, `h + g` and the inverse dynamics are exactly those
+//! of the spatial algorithms (cross-checked against them over random planar chains).
+//!
+//! Everything is in world orientation about the first joint's origin: velocities and bias
+//! accelerations add up the chain, composite inertias add without transforms, and a column of
+//! `M` is three products per entry. The world poses come from
+//! [`super::forward_kinematics`].
+
+use crate::model::{Data, JointKind, Model};
+use crate::spatial::{Mat3, Vec3};
+use nalgebra::DVector;
+
+/// A planar motion `(w, vx, vy)`: rate about z and the velocity, at the reference point, of the
+/// body-fixed point there.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PMotion {
+    w: f64,
+    vx: f64,
+    vy: f64,
+}
+
+/// A planar force `(n, fx, fy)`: moment about z at the reference point and the force.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PForce {
+    n: f64,
+    fx: f64,
+    fy: f64,
+}
+
+/// A planar rigid-body inertia about the reference point: mass, first moment `h = m c`, and the
+/// moment of inertia about z, `I_zz,c + m |c|^2`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PInertia {
+    m: f64,
+    hx: f64,
+    hy: f64,
+    izz: f64,
+}
+
+impl PMotion {
+    #[inline(always)]
+    fn add_scaled(self, s: &PMotion, k: f64) -> PMotion {
+        PMotion { w: self.w + s.w * k, vx: self.vx + s.vx * k, vy: self.vy + s.vy * k }
+    }
+
+    /// `self x m` (the angular part of the product of two planar motions vanishes).
+    #[inline(always)]
+    fn cross(&self, m: &PMotion) -> PMotion {
+        // w1 z x v2 - w2 z x v1, with z x (x, y) = (-y, x).
+        PMotion { w: 0.0, vx: -self.w * m.vy + m.w * self.vy, vy: self.w * m.vx - m.w * self.vx }
+    }
+
+    /// `self x* f`.
+    #[inline(always)]
+    fn cross_force(&self, f: &PForce) -> PForce {
+        PForce { n: self.vx * f.fy - self.vy * f.fx, fx: -self.w * f.fy, fy: self.w * f.fx }
+    }
+
+    #[inline(always)]
+    fn dot(&self, f: &PForce) -> f64 {
+        self.w * f.n + self.vx * f.fx + self.vy * f.fy
+    }
+}
+
+impl PInertia {
+    #[inline(always)]
+    fn mul(&self, v: &PMotion) -> PForce {
+        PForce {
+            n: self.izz * v.w + self.hx * v.vy - self.hy * v.vx,
+            fx: self.m * v.vx - v.w * self.hy,
+            fy: self.m * v.vy + v.w * self.hx,
+        }
+    }
+
+    #[inline(always)]
+    fn add(self, o: &PInertia) -> PInertia {
+        PInertia { m: self.m + o.m, hx: self.hx + o.hx, hy: self.hy + o.hy, izz: self.izz + o.izz }
+    }
+}
+
+impl PForce {
+    #[inline(always)]
+    fn add(self, o: &PForce) -> PForce {
+        PForce { n: self.n + o.n, fx: self.fx + o.fx, fy: self.fy + o.fy }
+    }
+}
+
+/// Whether the planar paths apply to `model` (see the module doc).
+pub(crate) fn is_planar(model: &Model) -> bool {
+    model.joints.iter().all(|j| {
+        let e = &j.placement.e;
+        let about_z = e[(0, 2)] == 0.0 && e[(1, 2)] == 0.0 && e[(2, 0)] == 0.0 && e[(2, 1)] == 0.0 && e[(2, 2)] == 1.0;
+        let axis_ok = match j.kind {
+            JointKind::Revolute => j.axis.x == 0.0 && j.axis.y == 0.0,
+            JointKind::Prismatic => j.axis.z == 0.0,
+        };
+        about_z && axis_ok
+    })
+}
+
+/// Workspace of the planar paths, one entry per body.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PlanarData {
+    /// Joint subspaces in world orientation at the reference point.
+    s: Vec<PMotion>,
+    /// Body inertias, then composite inertias (CRBA).
+    inertia: Vec<PInertia>,
+    /// Body forces, then the forces transmitted by the joints (RNEA).
+    force: Vec<PForce>,
+}
+
+impl PlanarData {
+    pub(crate) fn new(n: usize) -> PlanarData {
+        PlanarData { s: vec![PMotion::default(); n], inertia: vec![PInertia::default(); n], force: vec![PForce::default(); n] }
+    }
+}
+
+/// World poses of every body into `data.o_rot`, `data.o_pos` (what [`super::forward_kinematics`]
+/// computes, without the 3x3 joint transforms): a rotation about z is a unit complex number,
+/// composed by two products per joint.
+#[inline(always)]
+pub(crate) fn forward_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+    let (mut c, mut s) = (1.0, 0.0);
+    let mut p = Vec3::zeros();
+    for i in 0..n {
+        let joint = &model.joints[i];
+        let (r, e) = (&joint.placement.r, &joint.placement.e);
+        p += Vec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z);
+        // The joint frame: the placement turns by (e00, e01) = (cos, sin) of its angle.
+        let (cp, sp) = (e[(0, 0)], e[(0, 1)]);
+        let (cj, sj) = (c * cp - s * sp, s * cp + c * sp);
+        match joint.kind {
+            JointKind::Revolute => {
+                let (sq, cq) = (q[i] * joint.axis.z).sin_cos();
+                (c, s) = (cj * cq - sj * sq, sj * cq + cj * sq);
+            }
+            JointKind::Prismatic => {
+                let a = &joint.axis;
+                p += Vec3::new(cj * a.x - sj * a.y, sj * a.x + cj * a.y, 0.0) * q[i];
+                (c, s) = (cj, sj);
+            }
+        }
+        data.o_rot[i] = Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        data.o_pos[i] = p;
+    }
+}
+
+/// World subspaces and inertias of every body from the world poses in `data`.
+#[inline(always)]
+fn world_terms(n: usize, model: &Model, data: &mut Data) {
+    let (ox, oy) = (data.o_pos[0].x, data.o_pos[0].y);
+    let pd = &mut data.planar_data;
+    for i in 0..n {
+        let (rot, pos) = (&data.o_rot[i], &data.o_pos[i]);
+        // The body's x axis in the world: (c, s), the rotation's first column.
+        let (c, s) = (rot[(0, 0)], rot[(1, 0)]);
+        let (px, py) = (pos.x - ox, pos.y - oy);
+        let joint = &model.joints[i];
+        pd.s[i] = match joint.kind {
+            // Rate sign * 1 about z through p: the velocity at the reference point is w z x (0 - p).
+            JointKind::Revolute => {
+                let w = joint.axis.z;
+                PMotion { w, vx: w * py, vy: -w * px }
+            }
+            JointKind::Prismatic => {
+                let (ax, ay) = (joint.axis.x, joint.axis.y);
+                PMotion { w: 0.0, vx: c * ax - s * ay, vy: s * ax + c * ay }
+            }
+        };
+        let b = &model.bodies[i];
+        let (cx, cy) = (px + c * b.com.x - s * b.com.y, py + s * b.com.x + c * b.com.y);
+        pd.inertia[i] = PInertia { m: b.mass, hx: b.mass * cx, hy: b.mass * cy, izz: b.inertia_com[(2, 2)] + b.mass * (cx * cx + cy * cy) };
+    }
+}
+
+/// `M(q)` of the links into `data.mass`, over the world poses in `data`.
+#[inline(always)]
+pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
+    world_terms(n, model, data);
+    let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
+    let pd = &mut data.planar_data;
+    let (s, ic) = (&pd.s[..n], &mut pd.inertia[..n]);
+    for i in (1..n).rev() {
+        let child = ic[i];
+        ic[i - 1] = ic[i - 1].add(&child);
+    }
+    for i in 0..n {
+        let f = ic[i].mul(&s[i]);
+        for j in 0..=i {
+            let mij = s[j].dot(&f);
+            mass[i * ld + j] = mij;
+            mass[j * ld + i] = mij;
+        }
+    }
+}
+
+/// Inverse dynamics of the links, `M qdd + h + g` (without gravity when `with_gravity` is false;
+/// `qdd = None` for zero), into `out`, over the world poses in `data`.
+#[inline(always)]
+pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, qd: &[f64], qdd: Option<&[f64]>, with_gravity: bool, out: &mut [f64]) {
+    world_terms(n, model, data);
+    let pd = &mut data.planar_data;
+    let (s, inertia, force) = (&pd.s[..n], &pd.inertia[..n], &mut pd.force[..n]);
+    let g = if with_gravity { &model.gravity } else { &nalgebra::Vector3::zeros() };
+    // The base accelerates up at g: gravity without a force term (the reference point is fixed).
+    let mut v = PMotion::default();
+    let mut a = PMotion { w: 0.0, vx: -g.x, vy: -g.y };
+    for i in 0..n {
+        let vj = PMotion { w: s[i].w * qd[i], vx: s[i].vx * qd[i], vy: s[i].vy * qd[i] };
+        v = PMotion { w: v.w + vj.w, vx: v.vx + vj.vx, vy: v.vy + vj.vy };
+        // d/dt of the world subspace is v x S.
+        let c = v.cross(&vj);
+        a = PMotion { w: a.w + c.w, vx: a.vx + c.vx, vy: a.vy + c.vy };
+        if let Some(qdd) = qdd {
+            a = a.add_scaled(&s[i], qdd[i]);
+        }
+        let iv = inertia[i].mul(&v);
+        force[i] = inertia[i].mul(&a).add(&v.cross_force(&iv));
+    }
+    let mut carry = PForce::default();
+    for i in (0..n).rev() {
+        let f = force[i].add(&carry);
+        out[i] = s[i].dot(&f);
+        carry = f;
+    }
+}
+
+/// `h + g` into `out` (the RNEA at `qdd = 0`), over the world poses in `data`.
+pub(crate) fn bias(model: &Model, data: &mut Data, qd: &DVector<f64>, out: &mut DVector<f64>) {
+    crate::linalg::with_size!(model.nv(), rnea, model, data, qd.as_slice(), None, true, out.as_mut_slice())
+}
