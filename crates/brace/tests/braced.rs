@@ -182,7 +182,8 @@ proptest! {
             update_kinematics(&model, data, &qt, &qdt);
             point_velocity(data, c.body, &c.point)
         };
-        let h = 1e-5;
+        // Central differences: truncation h^2/6 |v'''|, round-off 1e-16 |v| / h.
+        let h = 1e-6;
         for (c, contact) in contacts.iter().enumerate() {
             let fd = (velocity(h, &mut data, contact) - velocity(-h, &mut data, contact)) / (2.0 * h);
             let a = cd.contacts[c].acceleration;

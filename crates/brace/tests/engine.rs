@@ -97,6 +97,22 @@ proptest! {
         nonlinear_effects(&model, &mut spatial, &q, &qd, &mut hs);
         let hscale = 1.0 + hs.amax() + scale * qd.amax().powi(2);
         prop_assert!((&hp - &hs).amax() <= 1e-11 * hscale, "h + g {} vs {}", hp, hs);
+        update_kinematics(&model, &mut planar, &q, &qd);
+        update_kinematics(&model, &mut spatial, &q, &qd);
+        for i in 0..n {
+            let close = |a: &Vec3, b: &Vec3, what: &str| {
+                prop_assert!((a - b).norm() <= 1e-11 * (1.0 + b.norm()), "body {} {}: {:?} vs {:?}", i, what, a, b);
+                Ok(())
+            };
+            close(&planar.o_pos[i], &spatial.o_pos[i], "position")?;
+            prop_assert!((planar.o_rot[i] - spatial.o_rot[i]).norm() <= 1e-12);
+            close(&planar.v[i].w, &spatial.v[i].w, "angular velocity")?;
+            close(&planar.v[i].v, &spatial.v[i].v, "velocity")?;
+            close(&planar.c[i].w, &spatial.c[i].w, "c angular")?;
+            close(&planar.c[i].v, &spatial.c[i].v, "c")?;
+            close(&planar.a_bias[i].w, &spatial.a_bias[i].w, "bias angular")?;
+            close(&planar.a_bias[i].v, &spatial.a_bias[i].v, "bias")?;
+        }
         let tp = rnea(&model, &mut planar, &q, &qd, &qdd).clone();
         let ts = rnea(&model, &mut spatial, &q, &qd, &qdd).clone();
         prop_assert!((&tp - &ts).amax() <= 1e-11 * (hscale + scale * qdd.amax()), "rnea {} vs {}", tp, ts);

@@ -1,6 +1,7 @@
 //! Forward kinematics: body placements, velocities, and the position, velocity, Jacobian and
 //! `J-dot q-dot` of any point fixed on a body.
 
+use super::planar::update_kinematics as planar_update;
 use crate::model::{Data, Model};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::{DVector, Matrix3xX};
@@ -35,7 +36,11 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
 
 /// [`forward_kinematics`] plus body velocities `v_i` and the bias accelerations `a_bias` of
 /// `q-ddot = 0` without gravity, from which point velocities and `J-dot q-dot` follow.
+/// On a planar chain ([`Data::planar`]) the joint transforms `xup` are not formed.
 pub fn update_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &DVector<f64>) {
+    if data.planar {
+        return crate::linalg::with_size!(model.nv(), planar_update, model, data, q.as_slice(), qd.as_slice());
+    }
     forward_kinematics(model, data, q);
     velocity_kinematics(model, data, qd);
 }

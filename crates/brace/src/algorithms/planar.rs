@@ -13,7 +13,7 @@
 //! [`super::forward_kinematics`].
 
 use crate::model::{Data, JointKind, Model};
-use crate::spatial::{Mat3, Vec3};
+use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::DVector;
 
 /// A planar motion `(w, vx, vy)`: rate about z and the velocity, at the reference point, of the
@@ -151,6 +151,50 @@ pub(crate) fn forward_kinematics(n: usize, model: &Model, data: &mut Data, q: &[
     }
 }
 
+/// The joint's subspace in world orientation at the reference point, for a body turned by
+/// `(c, s)` with its origin at `(px, py)` from the reference point.
+#[inline(always)]
+fn world_subspace(joint: &crate::model::Joint, c: f64, s: f64, px: f64, py: f64) -> PMotion {
+    match joint.kind {
+        // Rate sign * 1 about z through p: the velocity at the reference point is w z x (0 - p).
+        JointKind::Revolute => {
+            let w = joint.axis.z;
+            PMotion { w, vx: w * py, vy: -w * px }
+        }
+        JointKind::Prismatic => {
+            let (ax, ay) = (joint.axis.x, joint.axis.y);
+            PMotion { w: 0.0, vx: c * ax - s * ay, vy: s * ax + c * ay }
+        }
+    }
+}
+
+/// [`super::update_kinematics`] for a planar chain: world poses, then the body velocities,
+/// velocity products and bias accelerations (body coordinates, as the spatial version leaves
+/// them) from their planar world sums. The joint transforms `xup` are not formed.
+#[inline(always)]
+pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    forward_kinematics(n, model, data, q);
+    let o = data.o_pos[0];
+    let (mut v, mut a) = (PMotion::default(), PMotion::default());
+    for i in 0..n {
+        let (c, s) = (data.o_rot[i][(0, 0)], data.o_rot[i][(1, 0)]);
+        let (px, py) = (data.o_pos[i].x - o.x, data.o_pos[i].y - o.y);
+        let sj = world_subspace(&model.joints[i], c, s, px, py);
+        let vj = PMotion { w: sj.w * qd[i], vx: sj.vx * qd[i], vy: sj.vy * qd[i] };
+        v = PMotion { w: v.w + vj.w, vx: v.vx + vj.vx, vy: v.vy + vj.vy };
+        let cw = v.cross(&vj);
+        a = PMotion { w: a.w + cw.w, vx: a.vx + cw.vx, vy: a.vy + cw.vy };
+        // To body coordinates: the velocity of the body point at the origin, v + w z x p, turned back.
+        let body = |m: &PMotion| {
+            let (ux, uy) = (m.vx - m.w * py, m.vy + m.w * px);
+            Motion::new(Vec3::new(0.0, 0.0, m.w), Vec3::new(c * ux + s * uy, c * uy - s * ux, 0.0))
+        };
+        data.v[i] = body(&v);
+        data.c[i] = body(&cw);
+        data.a_bias[i] = body(&a);
+    }
+}
+
 /// World subspaces and inertias of every body from the world poses in `data`.
 #[inline(always)]
 fn world_terms(n: usize, model: &Model, data: &mut Data) {
@@ -162,17 +206,7 @@ fn world_terms(n: usize, model: &Model, data: &mut Data) {
         let (c, s) = (rot[(0, 0)], rot[(1, 0)]);
         let (px, py) = (pos.x - ox, pos.y - oy);
         let joint = &model.joints[i];
-        pd.s[i] = match joint.kind {
-            // Rate sign * 1 about z through p: the velocity at the reference point is w z x (0 - p).
-            JointKind::Revolute => {
-                let w = joint.axis.z;
-                PMotion { w, vx: w * py, vy: -w * px }
-            }
-            JointKind::Prismatic => {
-                let (ax, ay) = (joint.axis.x, joint.axis.y);
-                PMotion { w: 0.0, vx: c * ax - s * ay, vy: s * ax + c * ay }
-            }
-        };
+        pd.s[i] = world_subspace(joint, c, s, px, py);
         let b = &model.bodies[i];
         let (cx, cy) = (px + c * b.com.x - s * b.com.y, py + s * b.com.x + c * b.com.y);
         pd.inertia[i] = PInertia { m: b.mass, hx: b.mass * cx, hy: b.mass * cy, izz: b.inertia_com[(2, 2)] + b.mass * (cx * cx + cy * cy) };
