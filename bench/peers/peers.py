@@ -234,6 +234,18 @@ def cmd_report(args):
             extra.setdefault(name, {})[k] = round(v, 1)
             print(f"  note: {name}, Pinocchio {k}: {v:.1f} ns")
 
+    # brace's own spatial algorithms on a planar robot (which brace runs on its planar paths).
+    spatial = {}
+    for name in ROBOTS:
+        keys = braces[0]["robots"][name].get("spatial_path_timings", {})
+        for k in keys:
+            v = min(br["robots"][name]["spatial_path_timings"][k] for br in braces)
+            spatial.setdefault(name, {})[k] = round(v, 1)
+            op_peer = {"step_rk4": "mujoco"}.get(k, "pinocchio")
+            peer = next((r for r in rows if r["robot"] == name and r["op"] == k and r["peer"] == op_peer), None)
+            ratio = f", {v / peer['peer_ns']:.2f} of {op_peer}" if peer else ""
+            print(f"  note: {name} is planar; brace's spatial (non-planar) {k}: {v:.1f} ns{ratio}")
+
     if args.no_results:
         print("(--quick: results.json not written)")
         return
@@ -251,6 +263,7 @@ def cmd_report(args):
                   "peers": "g++ -O3 -march=native -DNDEBUG -DEIGEN_MAX_ALIGN_BYTES=16 -DEIGEN_MALLOC_ALREADY_ALIGNED=1, "
                            "Pinocchio instantiated in the benchmark's translation units; libmujoco.so as shipped"},
         "extra_timings": extra,
+        "brace_spatial_path_timings": spatial,
         "checks": [{k: (float(f"{v:.3e}") if isinstance(v, float) else v) for k, v in c.items()} for c in checks],
     }
     with open(args.out, "w") as f:

@@ -260,7 +260,61 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
         }),
     );
 
-    robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings)
+    // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
+    // it too, so the table's figures can be read against what a general engine does here.
+    let mut spatial_timings = serde_json::Map::new();
+    if data.planar {
+        let mut sdata = Data::new(&model);
+        sdata.planar = false;
+        let mut put = |op: &str, ns: f64| {
+            eprintln!("brace {name:>12} {:<12} {ns:9.1} ns", format!("{op}*"));
+            spatial_timings.insert(op.into(), json!(ns));
+        };
+        put(
+            "rnea",
+            time_op(batches, calls, count, |k| {
+                let s = &st[k];
+                black_box(rnea_with_motors(&model, &mut sdata, black_box(&s.q), black_box(&s.v), black_box(&s.a)));
+            }),
+        );
+        put(
+            "crba",
+            time_op(batches, calls, count, |k| {
+                crba(&model, &mut sdata, black_box(&st[k].q));
+                black_box(&sdata.mass);
+            }),
+        );
+        put(
+            "constrained",
+            time_op(batches, calls, count, |k| {
+                let s = &st[k];
+                let r = constrained_dynamics(&model, &mut sdata, &mut cd, black_box(&contacts[k]), &modes, &opts, black_box(&s.q), black_box(&s.v), black_box(&s.i), black_box(&s.u));
+                black_box(&r);
+                black_box(&cd.qdd);
+            }),
+        );
+        sys.data.planar = false;
+        put(
+            "step_rk4",
+            time_op(batches, calls, count, |k| {
+                let s = &st[k];
+                sys.contacts = black_box(&contacts[k]);
+                sys.controller.0.copy_from(black_box(&s.u));
+                y.fill(0.0);
+                y.rows_range_mut(layout.q()).copy_from(black_box(&s.q));
+                y.rows_range_mut(layout.qd()).copy_from(black_box(&s.v));
+                y.rows_range_mut(layout.i()).copy_from(black_box(&s.i));
+                sys.eval(0.0, &y, &mut stages.k[0]).unwrap();
+                stages.rk4(&mut sys, 0.0, &y, RK4_STEP, &mut y_new).unwrap();
+                black_box(&y_new);
+            }),
+        );
+    }
+
+    let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
+    out["planar"] = json!(data.planar);
+    out["spatial_path_timings"] = Value::Object(spatial_timings);
+    out
 }
 
 #[allow(clippy::too_many_arguments)]
