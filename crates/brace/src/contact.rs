@@ -61,6 +61,24 @@ impl Surface {
         }
     }
 
+    /// The unit normal `dC/dr / |dC/dr|`, `|dC/dr|` and the signed distance `C / |dC/dr|` at
+    /// `r` in one pass (what [`Surface::gradient`] and [`Surface::distance`] give).
+    #[inline]
+    pub fn normal_and_gap(&self, r: &Vec3) -> (Vec3, f64, f64) {
+        match *self {
+            Surface::Plane { point, normal } => {
+                let n = Vec3::from(normal).normalize();
+                (n, 1.0, n.dot(&(r - Vec3::from(point))))
+            }
+            Surface::Sphere { center, radius } => {
+                let d = r - Vec3::from(center);
+                let len = d.norm();
+                let n = if len > 0.0 { d / len } else { Vec3::y() };
+                (n, 1.0, len - radius)
+            }
+        }
+    }
+
     /// `v^T (d^2 C / dr^2) v`, the curvature part of `C-ddot` (paper Eq 3).
     #[inline]
     pub fn curvature(&self, r: &Vec3, v: &Vec3) -> f64 {
@@ -165,6 +183,17 @@ mod tests {
             let (t1, t2) = tangent_basis(&n);
             assert!(t1.dot(&n).abs() < 1e-15 && t2.dot(&n).abs() < 1e-15 && t1.dot(&t2).abs() < 1e-15);
             assert!((t1.norm() - 1.0).abs() < 1e-15 && (t2.norm() - 1.0).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn normal_and_gap_is_gradient_and_distance_in_one_pass() {
+        let r = Vec3::new(0.4, 0.3, 0.1);
+        for s in [Surface::Sphere { center: [0.1, -0.2, 0.3], radius: 0.5 }, Surface::Plane { point: [0.0, 0.1, 0.0], normal: [0.3, 2.0, -0.4] }] {
+            let (n, g, gap) = s.normal_and_gap(&r);
+            let grad = s.gradient(&r);
+            assert!((n - grad / grad.norm()).norm() < 1e-15 && (g - grad.norm()).abs() < 1e-15);
+            assert!((gap - s.distance(&r) / grad.norm()).abs() < 1e-15);
         }
     }
 }

@@ -45,6 +45,10 @@ fn planar_norm(x: f64, y: f64) -> f64 {
 
 /// `x` wrapped into (-pi, pi].
 fn wrap_pi(x: f64) -> f64 {
+    if x > -PI && x <= PI {
+        // Already there (the common case in the step loop; `round` is a library call here).
+        return x;
+    }
     let y = x - 2.0 * PI * (x / (2.0 * PI)).round();
     if y <= -PI { y + 2.0 * PI } else { y }
 }

@@ -81,80 +81,90 @@ pub fn lu_solve(a: &DMatrix<f64>, perm: &[usize], n: usize, b: &mut DVector<f64>
     }
 }
 
-/// Cholesky `A = L L^T` of the leading `n x n` block, in place: the strict lower triangle holds
-/// `L`, the diagonal `1 / L_ii` (the solves then multiply instead of dividing). `Err(i)` when
-/// the matrix is not positive definite at row `i`. Sizes up to 8 run a copy of the loops
-/// specialised to the size (unrolled by the compiler); the loops of a robot's few joints are
-/// otherwise mostly loop overhead.
-pub fn cholesky_factor(a: &mut DMatrix<f64>, n: usize) -> Result<(), usize> {
+/// `A = L D L^T` of the leading `n x n` block of a symmetric positive definite `A`, in place
+/// (the lower triangle is read; the upper one is scratch afterwards): the strict lower triangle
+/// holds the unit lower triangular `L`, the diagonal `1 / D_i` (the
+/// solves multiply instead of dividing, and no square root stands in the chain of dependent
+/// operations, as a Cholesky factor's would). `Err(i)` when the matrix is not positive definite at
+/// row `i` (`D_i <= 0`). Sizes up to 8 run a copy of the loops specialised to the size (unrolled
+/// by the compiler); the loops of a robot's few joints are otherwise mostly loop overhead.
+pub fn ldlt_factor(a: &mut DMatrix<f64>, n: usize) -> Result<(), usize> {
     let ld = a.nrows();
     let a = a.as_mut_slice();
     match n {
-        1 => chol_factor::<1>(a, ld),
-        2 => chol_factor::<2>(a, ld),
-        3 => chol_factor::<3>(a, ld),
-        4 => chol_factor::<4>(a, ld),
-        5 => chol_factor::<5>(a, ld),
-        6 => chol_factor::<6>(a, ld),
-        7 => chol_factor::<7>(a, ld),
-        8 => chol_factor::<8>(a, ld),
-        _ => chol_factor_n(a, ld, n),
+        1 => ldlt_factor_fixed::<1>(a, ld),
+        2 => ldlt_factor_fixed::<2>(a, ld),
+        3 => ldlt_factor_fixed::<3>(a, ld),
+        4 => ldlt_factor_fixed::<4>(a, ld),
+        5 => ldlt_factor_fixed::<5>(a, ld),
+        6 => ldlt_factor_fixed::<6>(a, ld),
+        7 => ldlt_factor_fixed::<7>(a, ld),
+        8 => ldlt_factor_fixed::<8>(a, ld),
+        _ => ldlt_factor_n(a, ld, n),
     }
 }
 
-/// Solve `A x = b` in place with the factor of [`cholesky_factor`]; `b` holds the first `n`
+/// Solve `A x = b` in place with the factor of [`ldlt_factor`]; `b` holds the first `n`
 /// entries of the right-hand side.
-pub fn cholesky_solve(l: &DMatrix<f64>, n: usize, b: &mut [f64]) {
+pub fn ldlt_solve(l: &DMatrix<f64>, n: usize, b: &mut [f64]) {
     let mut none = [0.0; 0];
-    cholesky_solve_pair(l, n, b, &mut none)
+    ldlt_solve_pair(l, n, b, &mut none)
 }
 
-/// [`cholesky_solve`] for two right-hand sides at once (their dependency chains interleave);
-/// `c` may be empty.
-pub fn cholesky_solve_pair(l: &DMatrix<f64>, n: usize, b: &mut [f64], c: &mut [f64]) {
+/// [`ldlt_solve`] for two right-hand sides at once (their dependency chains interleave); `c`
+/// may be empty.
+pub fn ldlt_solve_pair(l: &DMatrix<f64>, n: usize, b: &mut [f64], c: &mut [f64]) {
     let ld = l.nrows();
     let l = l.as_slice();
     match n {
-        1 => chol_solve::<1>(l, ld, b, c),
-        2 => chol_solve::<2>(l, ld, b, c),
-        3 => chol_solve::<3>(l, ld, b, c),
-        4 => chol_solve::<4>(l, ld, b, c),
-        5 => chol_solve::<5>(l, ld, b, c),
-        6 => chol_solve::<6>(l, ld, b, c),
-        7 => chol_solve::<7>(l, ld, b, c),
-        8 => chol_solve::<8>(l, ld, b, c),
-        _ => chol_solve_n(l, ld, n, b, c),
+        1 => ldlt_solve_fixed::<1>(l, ld, b, c),
+        2 => ldlt_solve_fixed::<2>(l, ld, b, c),
+        3 => ldlt_solve_fixed::<3>(l, ld, b, c),
+        4 => ldlt_solve_fixed::<4>(l, ld, b, c),
+        5 => ldlt_solve_fixed::<5>(l, ld, b, c),
+        6 => ldlt_solve_fixed::<6>(l, ld, b, c),
+        7 => ldlt_solve_fixed::<7>(l, ld, b, c),
+        8 => ldlt_solve_fixed::<8>(l, ld, b, c),
+        _ => ldlt_solve_n(l, ld, n, b, c),
     }
 }
 
 #[inline(always)]
-fn chol_factor_n(a: &mut [f64], ld: usize, n: usize) -> Result<(), usize> {
-    // Element (i, j) of the column-major block is a[j * ld + i].
+fn ldlt_factor_n(a: &mut [f64], ld: usize, n: usize) -> Result<(), usize> {
+    // Element (i, j) of the column-major block is a[j * ld + i]. Column j: first the products
+    // w_k = L_jk D_k (kept in row j above the diagonal, scratch), then D_j and the column of L
+    // below it. The diagonal holds D while factoring; one division per column, the reciprocals
+    // at the end are independent of each other.
     for j in 0..n {
         let mut d = a[j * ld + j];
         for k in 0..j {
-            d -= a[k * ld + j] * a[k * ld + j];
+            let w = a[k * ld + j] * a[k * ld + k];
+            a[j * ld + k] = w;
+            d -= w * a[k * ld + j];
         }
         if !(d > 0.0) {
             return Err(j);
         }
-        let inv = 1.0 / d.sqrt();
-        a[j * ld + j] = inv;
+        a[j * ld + j] = d;
+        let inv = 1.0 / d;
         for i in j + 1..n {
             let mut s = a[j * ld + i];
             for k in 0..j {
-                s -= a[k * ld + i] * a[k * ld + j];
+                s -= a[k * ld + i] * a[j * ld + k];
             }
             a[j * ld + i] = s * inv;
         }
+    }
+    for j in 0..n {
+        a[j * ld + j] = 1.0 / a[j * ld + j];
     }
     Ok(())
 }
 
 #[inline(always)]
-fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
+fn ldlt_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
     let two = !c.is_empty();
-    // L y = b.
+    // L y = b (unit diagonal).
     for i in 0..n {
         let (mut s, mut t) = (b[i], if two { c[i] } else { 0.0 });
         for k in 0..i {
@@ -164,15 +174,15 @@ fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
                 t -= lik * c[k];
             }
         }
-        let inv = l[i * ld + i];
-        b[i] = s * inv;
+        b[i] = s;
         if two {
-            c[i] = t * inv;
+            c[i] = t;
         }
     }
-    // L^T x = y.
+    // D z = y, then L^T x = z.
     for i in (0..n).rev() {
-        let (mut s, mut t) = (b[i], if two { c[i] } else { 0.0 });
+        let inv = l[i * ld + i];
+        let (mut s, mut t) = (b[i] * inv, if two { c[i] * inv } else { 0.0 });
         for k in i + 1..n {
             let lki = l[i * ld + k];
             s -= lki * b[k];
@@ -180,20 +190,19 @@ fn chol_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
                 t -= lki * c[k];
             }
         }
-        let inv = l[i * ld + i];
-        b[i] = s * inv;
+        b[i] = s;
         if two {
-            c[i] = t * inv;
+            c[i] = t;
         }
     }
 }
 
-fn chol_factor<const N: usize>(a: &mut [f64], ld: usize) -> Result<(), usize> {
-    chol_factor_n(a, ld, N)
+fn ldlt_factor_fixed<const N: usize>(a: &mut [f64], ld: usize) -> Result<(), usize> {
+    ldlt_factor_n(a, ld, N)
 }
 
-fn chol_solve<const N: usize>(l: &[f64], ld: usize, b: &mut [f64], c: &mut [f64]) {
-    chol_solve_n(l, ld, N, b, c)
+fn ldlt_solve_fixed<const N: usize>(l: &[f64], ld: usize, b: &mut [f64], c: &mut [f64]) {
+    ldlt_solve_n(l, ld, N, b, c)
 }
 
 #[cfg(test)]
@@ -212,9 +221,9 @@ mod tests {
         lu_solve(&a, &perm, 3, &mut b);
         assert!((b - &x).norm() < 1e-14);
         let mut l = a0.clone();
-        cholesky_factor(&mut l, 3).unwrap();
+        ldlt_factor(&mut l, 3).unwrap();
         let mut b = b0.clone();
-        cholesky_solve(&l, 3, b.as_mut_slice());
+        ldlt_solve(&l, 3, b.as_mut_slice());
         assert!((b - &x).norm() < 1e-14);
     }
 
@@ -231,33 +240,35 @@ mod tests {
     }
 
     #[test]
-    fn cholesky_of_every_specialised_size_and_beyond_matches_nalgebra() {
+    fn ldlt_of_every_specialised_size_and_beyond_matches_nalgebras_cholesky() {
         for n in 1..=10 {
             // A well-conditioned SPD matrix in a larger buffer (leading block, as the solvers use).
             let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1 - 0.2);
             let spd = &b * b.transpose() + DMatrix::identity(n, n) * (1.0 + n as f64);
             let mut a = DMatrix::zeros(n + 2, n + 2);
             a.view_mut((0, 0), (n, n)).copy_from(&spd);
-            cholesky_factor(&mut a, n).unwrap();
+            ldlt_factor(&mut a, n).unwrap();
+            // Cholesky's L = L_unit sqrt(D).
             let want = spd.clone().cholesky().unwrap().l();
-            for i in 0..n {
-                for j in 0..i {
-                    assert!((a[(i, j)] - want[(i, j)]).abs() < 1e-13, "n = {n}, L[{i}][{j}]");
+            for j in 0..n {
+                let sqrt_d = (1.0 / a[(j, j)]).sqrt();
+                assert!((sqrt_d - want[(j, j)]).abs() < 1e-13, "n = {n}, D[{j}]");
+                for i in j + 1..n {
+                    assert!((a[(i, j)] * sqrt_d - want[(i, j)]).abs() < 1e-13, "n = {n}, L[{i}][{j}]");
                 }
-                assert!((a[(i, i)] * want[(i, i)] - 1.0).abs() < 1e-13, "n = {n}, 1 / L[{i}][{i}]");
             }
             let x: Vec<f64> = (0..n).map(|k| k as f64 - 1.5).collect();
             let mut rhs: Vec<f64> = (0..n).map(|i| (0..n).map(|j| spd[(i, j)] * x[j]).sum()).collect();
             let mut rhs2: Vec<f64> = rhs.iter().map(|v| 2.0 * v).collect();
             let mut rhs1 = rhs.clone();
-            cholesky_solve(&a, n, &mut rhs1);
-            cholesky_solve_pair(&a, n, &mut rhs, &mut rhs2);
+            ldlt_solve(&a, n, &mut rhs1);
+            ldlt_solve_pair(&a, n, &mut rhs, &mut rhs2);
             for k in 0..n {
                 assert!((rhs1[k] - x[k]).abs() < 1e-12, "n = {n}, x[{k}]");
                 assert!(rhs[k] == rhs1[k] && (rhs2[k] - 2.0 * x[k]).abs() < 1e-12, "n = {n}, pair x[{k}]");
             }
             let mut neg = -spd.clone();
-            assert_eq!(cholesky_factor(&mut neg, n), Err(0));
+            assert_eq!(ldlt_factor(&mut neg, n), Err(0));
         }
     }
 }

@@ -21,7 +21,7 @@ use super::kinematics::point_jacobian_into;
 use super::{crba, mass_matrix_unit_vector, point_bias_acceleration, point_position,
     point_velocity, update_kinematics, MotorInertia};
 use crate::contact::{tangent_basis, Contact, Mode};
-use crate::linalg::{cholesky_factor, cholesky_solve, cholesky_solve_pair, lu_factor, lu_solve};
+use crate::linalg::{ldlt_factor, ldlt_solve, ldlt_solve_pair, lu_factor, lu_solve};
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
 use nalgebra::{DMatrix, DVector, Matrix3xX};
@@ -372,16 +372,14 @@ fn assemble_contacts(
     for (c, (contact, mode)) in contacts.iter().zip(modes).enumerate() {
         let r = point_position(data, contact.body, &contact.point);
         let v = point_velocity(data, contact.body, &contact.point);
-        let grad = contact.surface.gradient(&r);
-        let gnorm = grad.norm();
-        let nrm = grad / gnorm;
+        let (nrm, gnorm, gap) = contact.surface.normal_and_gap(&r);
         let slip = v - nrm * nrm.dot(&v);
         let st = &mut cd.contacts[c];
         *st = ContactState {
             position: r,
             velocity: v,
             normal: nrm,
-            gap: contact.surface.distance(&r) / gnorm,
+            gap,
             gap_rate: nrm.dot(&v),
             slip_velocity: slip,
             slip_speed: slip.norm(),
@@ -511,7 +509,7 @@ fn contact_accelerations(cd: &mut ConstrainedData) {
 fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError> {
     let m = cd.m;
     cd.chol.copy_from(&cd.mass);
-    cholesky_factor(&mut cd.chol, n).map_err(|row| DynamicsError::MassNotPositive { row })?;
+    ldlt_factor(&mut cd.chol, n).map_err(|row| DynamicsError::MassNotPositive { row })?;
     // z = A^-1 rhs into qdd; Y = A^-1 G.
     cd.qdd.copy_from(&cd.rhs);
     for r in 0..m {
@@ -521,9 +519,9 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
     let ld = cd.y.nrows();
     let y = cd.y.as_mut_slice();
     let (first, rest) = y.split_at_mut(ld.min(y.len()));
-    cholesky_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), if m > 0 { &mut first[..n] } else { &mut [] });
+    ldlt_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), if m > 0 { &mut first[..n] } else { &mut [] });
     for r in 1..m {
-        cholesky_solve(&cd.chol, n, &mut rest[(r - 1) * ld..(r - 1) * ld + n]);
+        ldlt_solve(&cd.chol, n, &mut rest[(r - 1) * ld..(r - 1) * ld + n]);
     }
     if m == 0 {
         return Ok(());
