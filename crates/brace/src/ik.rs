@@ -179,12 +179,32 @@ pub fn two_link_solution(
     target_vel: Vec3,
     elbow_sign: f64,
 ) -> (IkSolution, [f64; 2], [f64; 2]) {
+    let t = two_link_core(base, base_vel, l1, l2, target, target_vel, elbow_sign);
+    let [c1, s1] = t.dir;
+    (IkSolution { angles: [s1.atan2(c1), t.theta2], clamped: t.clamped, shortfall: t.shortfall }, t.dir, t.rates)
+}
+
+/// [`two_link_solution`] without `phi1` itself (the step loop needs only its direction).
+struct TwoLink {
+    theta2: f64,
+    clamped: bool,
+    shortfall: f64,
+    /// `(cos phi1, sin phi1)`.
+    dir: [f64; 2],
+    rates: [f64; 2],
+}
+
+fn two_link_core(base: Vec3, base_vel: Vec3, l1: f64, l2: f64, target: Vec3, target_vel: Vec3, elbow_sign: f64) -> TwoLink {
+    let fallback = || {
+        let sol = two_link_planar(base, l1, l2, target, elbow_sign);
+        let (s1, c1) = sol.angles[0].sin_cos();
+        let rates = two_link_planar_rates(base, base_vel, l1, l2, target, target_vel, &sol);
+        TwoLink { theta2: sol.angles[1], clamped: sol.clamped, shortfall: sol.shortfall, dir: [c1, s1], rates }
+    };
     let (dx, dy) = (target.x - base.x, target.y - base.y);
     let rho = planar_norm(dx, dy);
     if !(rho > 0.0) {
-        let sol = two_link_planar(base, l1, l2, target, elbow_sign);
-        let (s1, c1) = sol.angles[0].sin_cos();
-        return (sol, [c1, s1], two_link_planar_rates(base, base_vel, l1, l2, target, target_vel, &sol));
+        return fallback();
     }
     let (clamped, shortfall) = reach(base, l1, l2, target);
     let r = rho.clamp((l1 - l2).abs(), l1 + l2);
@@ -197,12 +217,9 @@ pub fn two_link_solution(
     let (ux, uy) = (dx * bx + dy * by, dy * bx - dx * by);
     let ulen = planar_norm(ux, uy);
     if !(ulen > 0.0) {
-        let sol = two_link_planar(base, l1, l2, target, elbow_sign);
-        let (s1, c1) = sol.angles[0].sin_cos();
-        return (sol, [c1, s1], two_link_planar_rates(base, base_vel, l1, l2, target, target_vel, &sol));
+        return fallback();
     }
     let (c1, s1) = (ux / ulen, uy / ulen);
-    let sol = IkSolution { angles: [uy.atan2(ux), theta2], clamped, shortfall };
     let (wx, wy) = (target_vel.x - base_vel.x, target_vel.y - base_vel.y);
     let rates = if clamped || s2.abs() < SINGULAR_SIN {
         [(dx * wy - dy * wx) / (rho * rho), 0.0]
@@ -212,7 +229,7 @@ pub fn two_link_solution(
         let det = l1 * l2 * s2;
         [l2 * (c12 * wx + s12 * wy) / det, -(px * wx + py * wy) / det]
     };
-    (sol, [c1, s1], rates)
+    TwoLink { theta2, clamped, shortfall, dir: [c1, s1], rates }
 }
 
 /// The desired joint vector of paper Eq (34) and its rate, written by [`SubChainIk::desired`].
@@ -566,19 +583,20 @@ impl SubChainIk {
         out.q.copy_from(&self.q0);
         out.qd.fill(0.0);
         let (soft_pos, soft_vel) = soften(base, base_vel, l[0], l[1], target.pos, target.vel, self.soft_band);
-        let (mut sol, [c1, s1], rates) = two_link_solution(base, base_vel, l[0], l[1], soft_pos, soft_vel, elbow_sign);
+        let TwoLink { theta2, mut clamped, mut shortfall, dir: [c1, s1], rates } =
+            two_link_core(base, base_vel, l[0], l[1], soft_pos, soft_vel, elbow_sign);
         if self.soft_band > 0.0 {
             // Report reach against the true target, not the softened one.
-            (sol.clamped, sol.shortfall) = reach(base, l[0], l[1], target.pos);
+            (clamped, shortfall) = reach(base, l[0], l[1], target.pos);
         }
         // phi1 - alpha, the angle of link k from its reference direction.
         let rel = (s1 * ca - c1 * sa).atan2(c1 * ca + s1 * sa);
         out.q[k] = wrap_near(signs[0] * rel, self.q0[k]);
-        out.q[k + 1] = wrap_near(signs[1] * (sol.angles[1] - beta0), self.q0[k + 1]);
+        out.q[k + 1] = wrap_near(signs[1] * (theta2 - beta0), self.q0[k + 1]);
         out.qd[k] = signs[0] * (rates[0] - alpha_dot);
         out.qd[k + 1] = signs[1] * rates[1];
-        out.clamped = sol.clamped;
-        out.shortfall = sol.shortfall;
+        out.clamped = clamped;
+        out.shortfall = shortfall;
     }
 
     /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.

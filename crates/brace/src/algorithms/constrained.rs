@@ -247,16 +247,17 @@ pub fn constrained_dynamics_from_kinematics(
     // Motor side: effective current, current rate, link-side input torque.
     for k in 0..n {
         match &model.motors[k] {
-            Some(m) => {
-                let emf = m.ke_joint() * qd[k];
+            Some(_) => {
+                let d = &model.drives[k];
+                let emf = d.ke * qd[k];
                 if opts.quasi_static_motor {
-                    cd.current[k] = (u[k] - emf) / m.resistance;
+                    cd.current[k] = (u[k] - emf) * d.inv_r;
                     cd.di[k] = 0.0;
                 } else {
                     cd.current[k] = i[k];
-                    cd.di[k] = (u[k] - m.resistance * i[k] - emf) / m.inductance;
+                    cd.di[k] = (u[k] - d.r * i[k] - emf) * d.inv_l;
                 }
-                cd.rhs[k] = m.km() * cd.current[k];
+                cd.rhs[k] = d.km * cd.current[k];
             }
             None => {
                 cd.current[k] = 0.0;
@@ -276,7 +277,10 @@ pub fn constrained_dynamics_from_kinematics(
     contact_accelerations(cd);
     for k in 0..n {
         cd.tau[k] = match &model.motors[k] {
-            Some(m) => m.km() * cd.current[k] - model.jm[k] * cd.qdd[k] - m.dm() * qd[k],
+            Some(_) => {
+                let d = &model.drives[k];
+                d.km * cd.current[k] - model.jm[k] * cd.qdd[k] - d.dm * qd[k]
+            }
             None => u[k],
         };
     }

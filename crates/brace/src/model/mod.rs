@@ -161,6 +161,20 @@ pub struct Model {
     pub jm: DVector<f64>,
     /// `D + D_m` diagonal.
     pub damping_total: DVector<f64>,
+    /// Per joint, the motor's constants as the step loop uses them (derived from `motors`).
+    pub(crate) drives: Vec<Drive>,
+}
+
+/// A motor's constants in the form the step loop uses them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Drive {
+    /// `K_m = K_T k`, `K_E k`, `R`, `1 / R`, `1 / L` (infinite for `L = 0`), `D_m`.
+    pub km: f64,
+    pub ke: f64,
+    pub r: f64,
+    pub inv_r: f64,
+    pub inv_l: f64,
+    pub dm: f64,
 }
 
 impl Model {
@@ -223,7 +237,20 @@ impl Model {
             n,
             joints.iter().zip(&motors).map(|(j, m)| j.damping + m.map_or(0.0, |m| m.dm())),
         );
-        Ok(Model { name, bodies, joints, motors, gravity, points, jm, damping_total })
+        let drives = motors
+            .iter()
+            .map(|m| {
+                m.map_or(Drive { km: 0.0, ke: 0.0, r: 0.0, inv_r: 0.0, inv_l: 0.0, dm: 0.0 }, |m| Drive {
+                    km: m.km(),
+                    ke: m.ke_joint(),
+                    r: m.resistance,
+                    inv_r: 1.0 / m.resistance,
+                    inv_l: 1.0 / m.inductance,
+                    dm: m.dm(),
+                })
+            })
+            .collect();
+        Ok(Model { name, bodies, joints, motors, gravity, points, jm, damping_total, drives })
     }
 
     /// Number of joints (degrees of freedom).
