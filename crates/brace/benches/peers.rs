@@ -191,55 +191,83 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     if batches == 0 {
         return robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
     }
+    // The shared part of every timed call: the robot, its states and contacts, the solver options.
+    let bench = Bench { model: &model, states: &states, contacts: &contacts, modes: &modes, opts: &opts, batches, calls };
+    let mut data = Data::new(&model);
+    time_ops(name, "", &bench, &mut data, true, &mut timings);
+    // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
+    // it too, so the table's figures can be read against what a general engine does here.
+    let mut spatial_timings = serde_json::Map::new();
+    if data.planar {
+        let mut spatial = Data::new(&model);
+        spatial.planar = false;
+        time_ops(name, "*", &bench, &mut spatial, false, &mut spatial_timings);
+    }
+
+    let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
+    out["planar"] = json!(Data::new(&model).planar);
+    out["spatial_path_timings"] = Value::Object(spatial_timings);
+    out
+}
+
+/// What the timed calls share.
+struct Bench<'a> {
+    model: &'a Model,
+    states: &'a [State],
+    contacts: &'a [[Contact; 1]],
+    modes: &'a [Mode],
+    opts: &'a ConstrainedOptions,
+    batches: usize,
+    calls: usize,
+}
+
+/// Time rnea, crba, (with `all`) aba, constrained and one RK4 step with the workspace `data`
+/// (its `planar` flag chooses the path) into `timings`; `mark` tags the printed lines.
+fn time_ops(name: &str, mark: &str, b: &Bench, data: &mut Data, all: bool, timings: &mut serde_json::Map<String, Value>) {
+    let (model, st, contacts, count) = (b.model, b.states, b.contacts, b.states.len());
+    let (batches, calls) = (b.batches, b.calls);
     let mut put = |op: &str, ns: f64| {
-        eprintln!("brace {name:>12} {op:<12} {ns:9.1} ns");
+        eprintln!("brace {name:>12} {:<12} {ns:9.1} ns", format!("{op}{mark}"));
         timings.insert(op.into(), json!(ns));
     };
-    let st = &states;
+    let mut cd = ConstrainedData::new(model, 1);
     put(
         "rnea",
         time_op(batches, calls, count, |k| {
             let s = &st[k];
-            black_box(rnea_with_motors(&model, &mut data, black_box(&s.q), black_box(&s.v), black_box(&s.a)));
+            black_box(rnea_with_motors(model, data, black_box(&s.q), black_box(&s.v), black_box(&s.a)));
         }),
     );
     put(
         "crba",
         time_op(batches, calls, count, |k| {
-            crba(&model, &mut data, black_box(&st[k].q));
+            crba(model, data, black_box(&st[k].q));
             black_box(&data.mass);
         }),
     );
-    put(
-        "aba",
-        time_op(batches, calls, count, |k| {
-            let s = &st[k];
-            black_box(aba(&model, &mut data, black_box(&s.q), black_box(&s.v), black_box(&s.tau)));
-        }),
-    );
+    if all {
+        put(
+            "aba",
+            time_op(batches, calls, count, |k| {
+                let s = &st[k];
+                black_box(aba(model, data, black_box(&s.q), black_box(&s.v), black_box(&s.tau)));
+            }),
+        );
+    }
     put(
         "constrained",
         time_op(batches, calls, count, |k| {
             let s = &st[k];
-            let r = constrained_dynamics(
-                &model,
-                &mut data,
-                &mut cd,
-                black_box(&contacts[k]),
-                &modes,
-                &opts,
-                black_box(&s.q),
-                black_box(&s.v),
-                black_box(&s.i),
-                black_box(&s.u),
-            );
+            let r = constrained_dynamics(model, data, &mut cd, black_box(&contacts[k]), b.modes, b.opts, black_box(&s.q), black_box(&s.v), black_box(&s.i), black_box(&s.u));
             black_box(&r);
             black_box(&cd.qdd);
         }),
     );
     // One RK4 step of the simulator's ODE (state with the motor currents and the quadratures):
     // f at the start (k1) and Stages::rk4's three further evaluations.
-    let mut sys = System::new(&model, &contacts[0], opts, ConstantInput(DVector::zeros(n)), None);
+    let n = model.nv();
+    let mut sys = System::new(model, &contacts[0], *b.opts, ConstantInput(DVector::zeros(n)), None);
+    sys.data.planar = data.planar;
     let layout = sys.layout;
     let mut y = DVector::zeros(layout.len());
     let mut y_new = DVector::zeros(layout.len());
@@ -259,62 +287,6 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
             black_box(&y_new);
         }),
     );
-
-    // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
-    // it too, so the table's figures can be read against what a general engine does here.
-    let mut spatial_timings = serde_json::Map::new();
-    if data.planar {
-        let mut sdata = Data::new(&model);
-        sdata.planar = false;
-        let mut put = |op: &str, ns: f64| {
-            eprintln!("brace {name:>12} {:<12} {ns:9.1} ns", format!("{op}*"));
-            spatial_timings.insert(op.into(), json!(ns));
-        };
-        put(
-            "rnea",
-            time_op(batches, calls, count, |k| {
-                let s = &st[k];
-                black_box(rnea_with_motors(&model, &mut sdata, black_box(&s.q), black_box(&s.v), black_box(&s.a)));
-            }),
-        );
-        put(
-            "crba",
-            time_op(batches, calls, count, |k| {
-                crba(&model, &mut sdata, black_box(&st[k].q));
-                black_box(&sdata.mass);
-            }),
-        );
-        put(
-            "constrained",
-            time_op(batches, calls, count, |k| {
-                let s = &st[k];
-                let r = constrained_dynamics(&model, &mut sdata, &mut cd, black_box(&contacts[k]), &modes, &opts, black_box(&s.q), black_box(&s.v), black_box(&s.i), black_box(&s.u));
-                black_box(&r);
-                black_box(&cd.qdd);
-            }),
-        );
-        sys.data.planar = false;
-        put(
-            "step_rk4",
-            time_op(batches, calls, count, |k| {
-                let s = &st[k];
-                sys.contacts = black_box(&contacts[k]);
-                sys.controller.0.copy_from(black_box(&s.u));
-                y.fill(0.0);
-                y.rows_range_mut(layout.q()).copy_from(black_box(&s.q));
-                y.rows_range_mut(layout.qd()).copy_from(black_box(&s.v));
-                y.rows_range_mut(layout.i()).copy_from(black_box(&s.i));
-                sys.eval(0.0, &y, &mut stages.k[0]).unwrap();
-                stages.rk4(&mut sys, 0.0, &y, RK4_STEP, &mut y_new).unwrap();
-                black_box(&y_new);
-            }),
-        );
-    }
-
-    let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
-    out["planar"] = json!(data.planar);
-    out["spatial_path_timings"] = Value::Object(spatial_timings);
-    out
 }
 
 #[allow(clippy::too_many_arguments)]

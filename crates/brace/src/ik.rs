@@ -158,9 +158,17 @@ pub fn two_link_planar_rates(
         return [phi1_dot, 0.0];
     }
     let (s1, c1) = phi1.sin_cos();
-    let (s12, c12) = (phi1 + theta2).sin_cos();
+    jacobian_rates(l1, l2, [c1, s1], [theta2.cos(), s2], wx, wy)
+}
+
+/// The joint rates of the two-link Jacobian, `J [phi1-dot, theta2-dot] = w`, from the link
+/// directions `(cos phi1, sin phi1)`, `(cos theta2, sin theta2)`; `J` has determinant
+/// `l1 l2 sin theta2`.
+#[inline]
+fn jacobian_rates(l1: f64, l2: f64, [c1, s1]: [f64; 2], [c2, s2]: [f64; 2], wx: f64, wy: f64) -> [f64; 2] {
+    let (c12, s12) = (c1 * c2 - s1 * s2, s1 * c2 + c1 * s2);
     let (px, py) = (l1 * c1 + l2 * c12, l1 * s1 + l2 * s12);
-    // J = [[-py, -l2 s12], [px, l2 c12]], det J = l1 l2 sin theta2.
+    // J = [[-py, -l2 s12], [px, l2 c12]].
     let det = l1 * l2 * s2;
     [l2 * (c12 * wx + s12 * wy) / det, -(px * wx + py * wy) / det]
 }
@@ -221,14 +229,8 @@ fn two_link_core(base: Vec3, base_vel: Vec3, l1: f64, l2: f64, target: Vec3, tar
     }
     let (c1, s1) = (ux / ulen, uy / ulen);
     let (wx, wy) = (target_vel.x - base_vel.x, target_vel.y - base_vel.y);
-    let rates = if clamped || s2.abs() < SINGULAR_SIN {
-        [(dx * wy - dy * wx) / (rho * rho), 0.0]
-    } else {
-        let (c12, s12) = (c1 * c2 - s1 * s2, s1 * c2 + c1 * s2);
-        let (px, py) = (l1 * c1 + l2 * c12, l1 * s1 + l2 * s12);
-        let det = l1 * l2 * s2;
-        [l2 * (c12 * wx + s12 * wy) / det, -(px * wx + py * wy) / det]
-    };
+    let rates =
+        if clamped || s2.abs() < SINGULAR_SIN { [(dx * wy - dy * wx) / (rho * rho), 0.0] } else { jacobian_rates(l1, l2, [c1, s1], [c2, s2], wx, wy) };
     TwoLink { theta2, clamped, shortfall, dir: [c1, s1], rates }
 }
 
