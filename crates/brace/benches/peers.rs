@@ -198,14 +198,14 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
     // it too, so the table's figures can be read against what a general engine does here.
     let mut spatial_timings = serde_json::Map::new();
-    if data.planar {
+    if data.is_planar() {
         let mut spatial = Data::new(&model);
-        spatial.planar = false;
+        spatial.use_spatial_path();
         time_ops(name, "*", &bench, &mut spatial, false, &mut spatial_timings);
     }
 
     let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
-    out["planar"] = json!(Data::new(&model).planar);
+    out["planar"] = json!(Data::new(&model).is_planar());
     out["spatial_path_timings"] = Value::Object(spatial_timings);
     out
 }
@@ -267,7 +267,9 @@ fn time_ops(name: &str, mark: &str, b: &Bench, data: &mut Data, all: bool, timin
     // f at the start (k1) and Stages::rk4's three further evaluations.
     let n = model.nv();
     let mut sys = System::new(model, &contacts[0], *b.opts, ConstantInput(DVector::zeros(n)), None);
-    sys.data.planar = data.planar;
+    if !data.is_planar() {
+        sys.data.use_spatial_path();
+    }
     let layout = sys.layout;
     let mut y = DVector::zeros(layout.len());
     let mut y_new = DVector::zeros(layout.len());

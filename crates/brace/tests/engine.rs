@@ -85,9 +85,9 @@ proptest! {
     fn planar_paths_equal_the_spatial_algorithms((model, q, qd, qdd) in planar_robot_and_state()) {
         let n = model.nv();
         let mut planar = Data::new(&model);
-        prop_assert!(planar.planar, "the generator builds planar chains");
+        prop_assert!(planar.is_planar(), "the generator builds planar chains");
         let mut spatial = Data::new(&model);
-        spatial.planar = false;
+        spatial.use_spatial_path();
         crba(&model, &mut planar, &q);
         crba(&model, &mut spatial, &q);
         let scale = spatial.mass.norm();

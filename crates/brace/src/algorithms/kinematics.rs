@@ -36,7 +36,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
 
 /// [`forward_kinematics`] plus body velocities `v_i` and the bias accelerations `a_bias` of
 /// `q-ddot = 0` without gravity, from which point velocities and `J-dot q-dot` follow.
-/// On a planar chain ([`Data::planar`]) the joint transforms `xup` are not formed.
+/// On a planar chain ([`Data::is_planar`]) the joint transforms `xup` are not formed.
 pub fn update_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &DVector<f64>) {
     if data.planar {
         return crate::linalg::with_size!(model.nv(), planar_update, model, data, q.as_slice(), qd.as_slice());

@@ -49,7 +49,7 @@ pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
 }
 
 /// CRBA over the kinematics already in `data`: on planar vectors for a planar chain
-/// ([`Data::planar`]), in body coordinates when every joint transform is a rotation about a
+/// ([`Data::is_planar`]), in body coordinates when every joint transform is a rotation about a
 /// coordinate axis (cheap products, [`crate::spatial::RotKind`]), else in world coordinates
 /// (independent dot products instead of chains of general transforms).
 /// Needs the joint transforms, and for the world form the world poses too

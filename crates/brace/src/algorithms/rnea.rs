@@ -41,7 +41,7 @@ pub(crate) fn rnea_passes(model: &Model, data: &mut Data, qd: Option<&DVector<f6
 }
 
 /// Inverse dynamics of the links alone, `tau = M(q) qdd + h(q, qd) + g(q)`, into `data.tau`.
-/// A planar chain ([`Data::planar`]) runs on planar vectors and leaves the world poses in `data`
+/// A planar chain ([`Data::is_planar`]) runs on planar vectors and leaves the world poses in `data`
 /// (not the joint transforms, body velocities or accelerations).
 pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>) -> &'a DVector<f64> {
     if data.planar {

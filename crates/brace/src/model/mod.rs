@@ -346,10 +346,11 @@ pub struct Data {
     /// rotated placement or an axis off the coordinate axes), where chains of transforms cost
     /// more than the world form's independent products.
     pub crba_in_world: bool,
-    /// Whether the chain is planar (every body turning about the world z axis or sliding in the
-    /// x-y plane): then CRBA, the bias and RNEA run on three-coordinate planar vectors
+    /// Whether the planar paths run: the chain is planar (every body turning about the world z
+    /// axis or sliding in the x-y plane) and [`Data::use_spatial_path`] was not called. CRBA, the
+    /// bias, RNEA and the kinematics then run on three-coordinate planar vectors
     /// (`algorithms/planar.rs`), with exactly the spatial algorithms' results.
-    pub planar: bool,
+    pub(crate) planar: bool,
     pub(crate) planar_data: crate::algorithms::planar::PlanarData,
     /// Parent-to-body transforms `X_up`.
     pub xup: Vec<Transform>,
@@ -395,6 +396,16 @@ pub struct Data {
 }
 
 impl Data {
+    /// Whether this workspace runs the planar paths (see the `planar` field).
+    pub fn is_planar(&self) -> bool {
+        self.planar
+    }
+
+    /// Run the spatial algorithms even on a planar chain (for cross-checks and benchmarks).
+    pub fn use_spatial_path(&mut self) {
+        self.planar = false;
+    }
+
     pub fn new(model: &Model) -> Data {
         let n = model.nv();
         Data {
