@@ -27,7 +27,9 @@ fn sweep_args(out: &Path) -> Vec<String> {
         "--set".into(),
         "path.radius=0.2,0.25".into(),
         "--with".into(),
-        "duration=3.0".into(),
+        // Long enough that the kill below lands well before the 16th point (a point takes about
+        // 20 ms on the build machine).
+        "duration=20.0".into(),
         "--threads".into(),
         "1".into(),
         "--out".into(),

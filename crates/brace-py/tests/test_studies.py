@@ -165,20 +165,28 @@ def test_the_gil_is_released_while_rust_works():
         lambda: brace.sweep(s, {"brace.x": [0.5, 0.6, 0.7, 0.8]}),  # all cores
     ]
     for call in calls:
-        span = {}
+        # Long enough to watch, however fast the engine: simulate longer until the call takes
+        # at least 0.1 s.
+        duration = 60.0
+        while True:
+            s.set("duration", duration)
+            span = {}
 
-        def work():
-            span["start"] = time.perf_counter()
-            call()
-            span["end"] = time.perf_counter()
+            def work():
+                span["start"] = time.perf_counter()
+                call()
+                span["end"] = time.perf_counter()
 
-        ticks = []
-        t = threading.Thread(target=work)
-        t.start()
-        while t.is_alive():
-            ticks.append(time.perf_counter())
-            time.sleep(0.001)
-        t.join()
+            ticks = []
+            t = threading.Thread(target=work)
+            t.start()
+            while t.is_alive():
+                ticks.append(time.perf_counter())
+                time.sleep(0.001)
+            t.join()
+            if span["end"] - span["start"] > 0.1 or duration > 4000.0:
+                break
+            duration *= 4.0
         inside = [x for x in ticks if span["start"] + 0.02 < x < span["end"] - 0.02]
         assert span["end"] - span["start"] > 0.1
         assert len(inside) > 10, f"{len(inside)} ticks while Rust worked for {span['end'] - span['start']:.3f} s"
