@@ -176,23 +176,8 @@ fn jacobian_rates(l1: f64, l2: f64, [c1, s1]: [f64; 2], [c2, s2]: [f64; 2], wx: 
 /// [`two_link_planar`] and [`two_link_planar_rates`] at once, for the step loop: one `acos` for
 /// `theta2` and every other sine and cosine from the geometry (the law of cosines gives
 /// `cos theta2`, the link directions follow by rotating `target - base`), instead of seven
-/// trigonometric calls. Also returns `(cos phi1, sin phi1)`. Equal to the two functions up to
-/// round-off.
-pub fn two_link_solution(
-    base: Vec3,
-    base_vel: Vec3,
-    l1: f64,
-    l2: f64,
-    target: Vec3,
-    target_vel: Vec3,
-    elbow_sign: f64,
-) -> (IkSolution, [f64; 2], [f64; 2]) {
-    let t = two_link_core(base, base_vel, l1, l2, target, target_vel, elbow_sign);
-    let [c1, s1] = t.dir;
-    (IkSolution { angles: [s1.atan2(c1), t.theta2], clamped: t.clamped, shortfall: t.shortfall }, t.dir, t.rates)
-}
-
-/// [`two_link_solution`] without `phi1` itself (the step loop needs only its direction).
+/// trigonometric calls. `phi1` itself is not formed (the step loop needs only its direction).
+/// Equal to the two functions up to round-off.
 struct TwoLink {
     theta2: f64,
     clamped: bool,
@@ -1262,6 +1247,13 @@ mod tests {
         // Damped least squares needs its own kinematics.
         let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
         assert!(dls.desired_from_kinematics(&model, &kin, &path.sample(0.0), &mut b).is_none());
+    }
+
+    /// The solution, `(cos phi1, sin phi1)` and the rates of [`two_link_core`], with `phi1`.
+    fn two_link_solution(base: Vec3, base_vel: Vec3, l1: f64, l2: f64, target: Vec3, target_vel: Vec3, elbow_sign: f64) -> (IkSolution, [f64; 2], [f64; 2]) {
+        let t = two_link_core(base, base_vel, l1, l2, target, target_vel, elbow_sign);
+        let [c1, s1] = t.dir;
+        (IkSolution { angles: [s1.atan2(c1), t.theta2], clamped: t.clamped, shortfall: t.shortfall }, t.dir, t.rates)
     }
 
     #[test]

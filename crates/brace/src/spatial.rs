@@ -458,6 +458,17 @@ pub fn congruence_sym(e: &Mat3, s: &Mat3) -> Mat3 {
     out
 }
 
+/// `S . f` for a joint subspace `s` whose single coordinate is known (`Some((k, sign))`: `s`
+/// is `sign` times unit coordinate `k` of `(w, v)`, a joint along a coordinate axis): then one
+/// coordinate of `f`.
+#[inline(always)]
+pub fn single_dot(s: &Motion, single: Option<(usize, f64)>, f: &Force) -> f64 {
+    match single {
+        Some((k, sign)) => sign * f.coord(k),
+        None => s.dot(f),
+    }
+}
+
 /// `[a]x`, the cross-product matrix.
 #[inline]
 pub fn skew(a: &Vec3) -> Mat3 {

@@ -14,11 +14,10 @@
 //! (its rows decouple) and solves a Schur complement on the contact rows over a Cholesky factor
 //! of `M + J_m`; the two agree to round-off.
 
-use super::kinematics::velocity_kinematics;
 use super::mass_matrix::crba_from_kinematics;
 use super::rnea::bias_from_kinematics;
 use super::kinematics::point_jacobian_into;
-use super::{crba, mass_matrix_unit_vector, point_bias_acceleration, point_position,
+use super::{mass_matrix_unit_vector, point_bias_acceleration, point_position,
     point_velocity, update_kinematics, MotorInertia};
 use crate::contact::{tangent_basis, Contact, Mode};
 use crate::linalg::{ldlt_factor, ldlt_solve, ldlt_solve_pair, lu_factor, lu_solve};
@@ -229,20 +228,12 @@ pub fn constrained_dynamics_from_kinematics(
     let n = model.nv();
     // M + J_m (Eq 26), added once, over the kinematics computed once for everything here.
     match opts.mass_matrix {
-        MassMethod::UnitVector => {
-            // The unit-vector passes overwrite the velocities: restore them.
-            mass_matrix_unit_vector(model, data, q, MotorInertia::Include);
-            velocity_kinematics(model, data, qd);
-        }
-        MassMethod::Crba => {
-            crba_from_kinematics(model, data);
-            for k in 0..n {
-                data.mass[(k, k)] += model.jm[k];
-            }
-        }
+        // Its passes run at rest and leave the state's velocities in `data`.
+        MassMethod::UnitVector => mass_matrix_unit_vector(model, data, q, MotorInertia::Include),
+        MassMethod::Crba => mass_from_kinematics(model, data),
     }
     cd.mass.copy_from(&data.mass);
-    bias_from_kinematics(model, data, qd, &mut cd.bias);
+    bias_from_kinematics(model, data, &mut cd.bias);
 
     // Motor side: effective current, current rate, link-side input torque.
     for k in 0..n {
@@ -340,8 +331,9 @@ fn correction(
     frictionless: bool,
     level: Level,
 ) -> Result<(), DynamicsError> {
-    prepare_mass(model, data, cd, q);
     update_kinematics(model, data, q, qd);
+    mass_from_kinematics(model, data);
+    cd.mass.copy_from(&data.mass);
     assemble_contacts(model, data, cd, contacts, modes, 0.0, frictionless);
     cd.rhs.fill(0.0);
     for r in 0..cd.m {
@@ -350,12 +342,12 @@ fn correction(
     solve_reduced(model.nv(), cd)
 }
 
-fn prepare_mass(model: &Model, data: &mut Data, cd: &mut ConstrainedData, q: &DVector<f64>) {
-    crba(model, data, q);
+/// `M + J_m` by CRBA into `data.mass` over the kinematics in `data`.
+fn mass_from_kinematics(model: &Model, data: &mut Data) {
+    crba_from_kinematics(model, data);
     for k in 0..model.nv() {
         data.mass[(k, k)] += model.jm[k];
     }
-    cd.mass.copy_from(&data.mass);
 }
 
 /// Rows, force columns and right-hand sides of the closed contacts. Needs [`update_kinematics`].

@@ -2,9 +2,10 @@
 //! inverse dynamics once per column, and Featherstone's composite-rigid-body algorithm (CRBA).
 //! Both write the full symmetric matrix into `data.mass`.
 
-use super::planar::{crba as planar_crba, forward_kinematics as planar_fk};
-use super::rnea::rnea_passes;
+use super::planar::{crba as planar_crba, poses as planar_poses};
+use super::rnea::{rnea_passes, Velocities};
 use crate::model::{Data, Model};
+use crate::spatial::single_dot;
 use nalgebra::DVector;
 
 /// Whether a mass matrix includes the reflected rotor inertia `J_m` on its diagonal.
@@ -21,25 +22,25 @@ pub enum MotorInertia {
 pub fn mass_matrix_unit_vector(model: &Model, data: &mut Data, q: &DVector<f64>, motors: MotorInertia) {
     super::kinematics::forward_kinematics(model, data, q);
     let n = model.nv();
-    let mut e = std::mem::take(&mut data.tmp);
+    let (mut e, mut column) = (std::mem::take(&mut data.tmp), std::mem::take(&mut data.tau));
     e.fill(0.0);
     for i in 0..n {
         e[i] = 1.0;
-        rnea_passes(model, data, None, &e, false);
+        rnea_passes(n, model, data, Velocities::Zero, Some(e.as_slice()), false, column.as_mut_slice());
         if motors == MotorInertia::Include {
-            data.tau[i] += model.jm[i];
+            column[i] += model.jm[i];
         }
-        data.mass.set_column(i, &data.tau);
+        data.mass.set_column(i, &column);
         e[i] = 0.0;
     }
-    data.tmp = e;
+    (data.tmp, data.tau) = (e, column);
 }
 
 /// Composite-rigid-body algorithm: `M(q)` of the links alone into `data.mass`.
 /// On a planar chain it leaves the world poses in `data`, not the joint transforms.
 pub fn crba(model: &Model, data: &mut Data, q: &DVector<f64>) {
     if data.planar {
-        crate::linalg::with_size!(model.nv(), planar_fk, model, data, q.as_slice());
+        crate::linalg::with_size!(model.nv(), planar_poses, model, data, q.as_slice());
     } else if data.crba_in_world {
         super::kinematics::forward_kinematics(model, data, q);
     } else {
@@ -112,22 +113,17 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
         ic[i - 1] = ic[i - 1] + up;
     }
     let single = &data.s_single[..n];
-    let s_dot = |j: usize, f: &crate::spatial::Force| match single[j] {
-        Some((k, sign)) => sign * f.coord(k),
-        None => s[j].dot(f),
-    };
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
-        mass[i * ld + i] = s_dot(i, &f);
+        mass[i * ld + i] = single_dot(&s[i], single[i], &f);
         for j in (0..i).rev() {
             f = xup[j + 1].inv_apply_force(&f);
-            let mij = s_dot(j, &f);
+            let mij = single_dot(&s[j], single[j], &f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
         }
     }
 }
-
 
 #[cfg(test)]
 mod tests {

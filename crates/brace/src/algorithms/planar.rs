@@ -109,15 +109,19 @@ pub(crate) fn is_planar(model: &Model) -> bool {
 pub(crate) struct PlanarData {
     /// Joint subspaces in world orientation at the reference point.
     s: Vec<PMotion>,
-    /// Body inertias, then composite inertias (CRBA).
+    /// Body inertias in world orientation about the reference point.
     inertia: Vec<PInertia>,
+    /// Body velocities, and accelerations without gravity (with `q-ddot` only in RNEA).
+    v: Vec<PMotion>,
+    a: Vec<PMotion>,
     /// Body forces, then the forces transmitted by the joints (RNEA).
     force: Vec<PForce>,
 }
 
 impl PlanarData {
     pub(crate) fn new(n: usize) -> PlanarData {
-        PlanarData { s: vec![PMotion::default(); n], inertia: vec![PInertia::default(); n], force: vec![PForce::default(); n] }
+        let m = vec![PMotion::default(); n];
+        PlanarData { s: m.clone(), inertia: vec![PInertia::default(); n], v: m.clone(), a: m, force: vec![PForce::default(); n] }
     }
 }
 
@@ -168,36 +172,11 @@ fn world_subspace(joint: &crate::model::Joint, c: f64, s: f64, px: f64, py: f64)
     }
 }
 
-/// [`super::update_kinematics`] for a planar chain: world poses, then the body velocities,
-/// velocity products and bias accelerations (body coordinates, as the spatial version leaves
-/// them) from their planar world sums. The joint transforms `xup` are not formed.
+/// World poses ([`forward_kinematics`]), then the joint subspaces and body inertias in world
+/// orientation: what CRBA and RNEA start from.
 #[inline(always)]
-pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
     forward_kinematics(n, model, data, q);
-    let o = data.o_pos[0];
-    let (mut v, mut a) = (PMotion::default(), PMotion::default());
-    for i in 0..n {
-        let (c, s) = (data.o_rot[i][(0, 0)], data.o_rot[i][(1, 0)]);
-        let (px, py) = (data.o_pos[i].x - o.x, data.o_pos[i].y - o.y);
-        let sj = world_subspace(&model.joints[i], c, s, px, py);
-        let vj = PMotion { w: sj.w * qd[i], vx: sj.vx * qd[i], vy: sj.vy * qd[i] };
-        v = PMotion { w: v.w + vj.w, vx: v.vx + vj.vx, vy: v.vy + vj.vy };
-        let cw = v.cross(&vj);
-        a = PMotion { w: a.w + cw.w, vx: a.vx + cw.vx, vy: a.vy + cw.vy };
-        // To body coordinates: the velocity of the body point at the origin, v + w z x p, turned back.
-        let body = |m: &PMotion| {
-            let (ux, uy) = (m.vx - m.w * py, m.vy + m.w * px);
-            Motion::new(Vec3::new(0.0, 0.0, m.w), Vec3::new(c * ux + s * uy, c * uy - s * ux, 0.0))
-        };
-        data.v[i] = body(&v);
-        data.c[i] = body(&cw);
-        data.a_bias[i] = body(&a);
-    }
-}
-
-/// World subspaces and inertias of every body from the world poses in `data`.
-#[inline(always)]
-fn world_terms(n: usize, model: &Model, data: &mut Data) {
     let (ox, oy) = (data.o_pos[0].x, data.o_pos[0].y);
     let pd = &mut data.planar_data;
     for i in 0..n {
@@ -205,27 +184,67 @@ fn world_terms(n: usize, model: &Model, data: &mut Data) {
         // The body's x axis in the world: (c, s), the rotation's first column.
         let (c, s) = (rot[(0, 0)], rot[(1, 0)]);
         let (px, py) = (pos.x - ox, pos.y - oy);
-        let joint = &model.joints[i];
-        pd.s[i] = world_subspace(joint, c, s, px, py);
+        pd.s[i] = world_subspace(&model.joints[i], c, s, px, py);
         let b = &model.bodies[i];
         let (cx, cy) = (px + c * b.com.x - s * b.com.y, py + s * b.com.x + c * b.com.y);
         pd.inertia[i] = PInertia { m: b.mass, hx: b.mass * cx, hy: b.mass * cy, izz: b.inertia_com[(2, 2)] + b.mass * (cx * cx + cy * cy) };
     }
 }
 
-/// `M(q)` of the links into `data.mass`, over the world poses in `data`.
+/// Body velocities and accelerations (gravity excluded) as sums up the chain over the subspaces
+/// of [`poses`]: `v_i = v_(i-1) + S_i qd_i`, `a_i = a_(i-1) + v_i x S_i qd_i (+ S_i qdd_i)`
+/// (the world subspace changes at `v x S`).
 #[inline(always)]
-pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
-    world_terms(n, model, data);
-    let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
-    let pd = &mut data.planar_data;
-    let (s, ic) = (&pd.s[..n], &mut pd.inertia[..n]);
-    for i in (1..n).rev() {
-        let child = ic[i];
-        ic[i - 1] = ic[i - 1].add(&child);
-    }
+fn velocities(n: usize, pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
+    let (mut v, mut a) = (PMotion::default(), PMotion::default());
     for i in 0..n {
-        let f = ic[i].mul(&s[i]);
+        let s = &pd.s[i];
+        let vj = PMotion { w: s.w * qd[i], vx: s.vx * qd[i], vy: s.vy * qd[i] };
+        v = v.add_scaled(&vj, 1.0);
+        a = a.add_scaled(&v.cross(&vj), 1.0);
+        if let Some(qdd) = qdd {
+            a = a.add_scaled(s, qdd[i]);
+        }
+        pd.v[i] = v;
+        pd.a[i] = a;
+    }
+}
+
+/// [`super::update_kinematics`] for a planar chain: [`poses`] and [`velocities`], and from them
+/// the body velocities, velocity products and bias accelerations in body coordinates (as the
+/// spatial version leaves them). The joint transforms `xup` are not formed.
+#[inline(always)]
+pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    poses(n, model, data, q);
+    velocities(n, &mut data.planar_data, qd, None);
+    let o = data.o_pos[0];
+    let pd = &data.planar_data;
+    for i in 0..n {
+        let (c, s) = (data.o_rot[i][(0, 0)], data.o_rot[i][(1, 0)]);
+        let (px, py) = (data.o_pos[i].x - o.x, data.o_pos[i].y - o.y);
+        // To body coordinates: the velocity of the body point at the origin, v + w z x p, turned back.
+        let body = |m: &PMotion| {
+            let (ux, uy) = (m.vx - m.w * py, m.vy + m.w * px);
+            Motion::new(Vec3::new(0.0, 0.0, m.w), Vec3::new(c * ux + s * uy, c * uy - s * ux, 0.0))
+        };
+        let vj = PMotion { w: pd.s[i].w * qd[i], vx: pd.s[i].vx * qd[i], vy: pd.s[i].vy * qd[i] };
+        data.v[i] = body(&pd.v[i]);
+        data.c[i] = body(&pd.v[i].cross(&vj));
+        data.a_bias[i] = body(&pd.a[i]);
+    }
+}
+
+/// `M(q)` of the links into `data.mass`, over the subspaces and inertias of [`poses`].
+#[inline(always)]
+pub(crate) fn crba(n: usize, _model: &Model, data: &mut Data) {
+    let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
+    let pd = &data.planar_data;
+    let s = &pd.s[..n];
+    // Column i: the composite inertia of bodies i.. times S_i, dotted with S_j for j <= i.
+    let mut composite = PInertia::default();
+    for i in (0..n).rev() {
+        composite = composite.add(&pd.inertia[i]);
+        let f = composite.mul(&s[i]);
         for j in 0..=i {
             let mij = s[j].dot(&f);
             mass[i * ld + j] = mij;
@@ -234,38 +253,33 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     }
 }
 
-/// Inverse dynamics of the links, `M qdd + h + g` (without gravity when `with_gravity` is false;
-/// `qdd = None` for zero), into `out`, over the world poses in `data`.
+/// The RNEA's forces over the velocities and accelerations of [`velocities`]: `out = tau`,
+/// gravity entering as the base's upward acceleration (the reference point is fixed).
 #[inline(always)]
-pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, qd: &[f64], qdd: Option<&[f64]>, with_gravity: bool, out: &mut [f64]) {
-    world_terms(n, model, data);
-    let pd = &mut data.planar_data;
-    let (s, inertia, force) = (&pd.s[..n], &pd.inertia[..n], &mut pd.force[..n]);
-    let g = if with_gravity { &model.gravity } else { &nalgebra::Vector3::zeros() };
-    // The base accelerates up at g: gravity without a force term (the reference point is fixed).
-    let mut v = PMotion::default();
-    let mut a = PMotion { w: 0.0, vx: -g.x, vy: -g.y };
+fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out: &mut [f64]) {
+    let (gx, gy) = if with_gravity { (model.gravity.x, model.gravity.y) } else { (0.0, 0.0) };
     for i in 0..n {
-        let vj = PMotion { w: s[i].w * qd[i], vx: s[i].vx * qd[i], vy: s[i].vy * qd[i] };
-        v = PMotion { w: v.w + vj.w, vx: v.vx + vj.vx, vy: v.vy + vj.vy };
-        // d/dt of the world subspace is v x S.
-        let c = v.cross(&vj);
-        a = PMotion { w: a.w + c.w, vx: a.vx + c.vx, vy: a.vy + c.vy };
-        if let Some(qdd) = qdd {
-            a = a.add_scaled(&s[i], qdd[i]);
-        }
-        let iv = inertia[i].mul(&v);
-        force[i] = inertia[i].mul(&a).add(&v.cross_force(&iv));
+        let (v, inertia) = (&pd.v[i], &pd.inertia[i]);
+        let a = PMotion { w: pd.a[i].w, vx: pd.a[i].vx - gx, vy: pd.a[i].vy - gy };
+        pd.force[i] = inertia.mul(&a).add(&v.cross_force(&inertia.mul(v)));
     }
     let mut carry = PForce::default();
     for i in (0..n).rev() {
-        let f = force[i].add(&carry);
-        out[i] = s[i].dot(&f);
+        let f = pd.force[i].add(&carry);
+        out[i] = pd.s[i].dot(&f);
         carry = f;
     }
 }
 
-/// `h + g` into `out` (the RNEA at `qdd = 0`), over the world poses in `data`.
-pub(crate) fn bias(model: &Model, data: &mut Data, qd: &DVector<f64>, out: &mut DVector<f64>) {
-    crate::linalg::with_size!(model.nv(), rnea, model, data, qd.as_slice(), None, true, out.as_mut_slice())
+/// Inverse dynamics of the links, `M qdd + h + g`, into `out`, from the joint values.
+#[inline(always)]
+pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    poses(n, model, data, q);
+    velocities(n, &mut data.planar_data, qd, Some(qdd));
+    forces(n, model, &mut data.planar_data, true, out);
+}
+
+/// `h + g` into `out` (the RNEA at `qdd = 0`) over the kinematics of [`update_kinematics`].
+pub(crate) fn bias(model: &Model, data: &mut Data, out: &mut DVector<f64>) {
+    crate::linalg::with_size!(model.nv(), forces, model, &mut data.planar_data, true, out.as_mut_slice())
 }
