@@ -67,8 +67,10 @@ pub fn run_figures(dir: &Path, out: &RunOutput) -> Result<()> {
     let (_, qds) = per_joint("qd");
     let p_el: Vec<f64> = (0..t.len()).map(|r| (0..n).map(|k| volts[k][r] * currents[k][r]).sum()).collect();
     let p_mech: Vec<f64> = (0..t.len()).map(|r| (0..n).map(|k| taus[k][r] * qds[k][r]).sum()).collect();
-    let e_cum: Vec<f64> = (0..t.len()).map(|r| (1..=n).map(|k| rec.data[r * rec.columns.len() + rec.column_index(&format!("E{k}")).unwrap()]).sum()).collect();
-    let w_cum: Vec<f64> = (0..t.len()).map(|r| (1..=n).map(|k| rec.data[r * rec.columns.len() + rec.column_index(&format!("W{k}")).unwrap()]).sum()).collect();
+    let (_, es) = per_joint("E");
+    let (_, ws) = per_joint("W");
+    let e_cum: Vec<f64> = (0..t.len()).map(|r| (0..n).map(|k| es[k][r]).sum()).collect();
+    let w_cum: Vec<f64> = (0..t.len()).map(|r| (0..n).map(|k| ws[k][r]).sum()).collect();
     multi_panel(
         &dir.join("power"),
         &format!("{name}: power and energy ({tag})"),

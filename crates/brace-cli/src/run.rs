@@ -84,7 +84,7 @@ pub fn write_run(dir: &Path, out: &RunOutput, plots: bool) -> Result<()> {
         csv.push('\n');
     }
     write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
-    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&out.summary)?.as_bytes())?;
+    write_summary(dir, out)?;
     if plots {
         crate::figures::run_figures(dir, out)?;
     }

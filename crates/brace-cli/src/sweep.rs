@@ -97,24 +97,23 @@ fn plots(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], metrics: &[String]
     let inner: usize = axes.iter().skip(1).map(|a| a.values.len()).product();
     for m in metrics {
         // One line per value of the second parameter (further parameters: their first value).
-        let mut lines: Vec<(String, Vec<f64>, Vec<f64>)> = vec![];
+        let mut lines: Vec<(String, Vec<f64>)> = vec![];
         for g in 0..groups {
             let label = axes.get(1).map_or(m.clone(), |a| format!("{} = {}", a.key, a.values[g]));
             let stride = inner / groups.max(1);
             let ys: Vec<f64> = (0..xs.len()).map(|i| rows[i * inner + g * stride].metric(m)).collect();
-            lines.push((label, xs.clone(), ys));
+            lines.push((label, ys));
         }
         let mut marks: Vec<(f64, f64)> = vec![];
         if x_axis.key == "brace.x" {
             // The paper's five positions (Table 2), marked on every curve.
-            for (_, _, ys) in &lines {
-                for (_, x) in paper_positions().into_iter().filter(|(_, x)| *x >= xs[0] && *x <= *xs.last().unwrap()) {
-                    marks.push((x, interp(xs, ys, x)));
-                }
+            let inside: Vec<f64> = paper_positions().into_iter().map(|(_, x)| x).filter(|x| *x >= xs[0] && *x <= *xs.last().unwrap()).collect();
+            for (_, ys) in &lines {
+                marks.extend(inside.iter().map(|&x| (x, interp(xs, ys, x))));
             }
         }
         let (mx, my): (Vec<f64>, Vec<f64>) = marks.into_iter().unzip();
-        let mut series: Vec<Series> = lines.iter().map(|(l, x, y)| Series::new(l, x, y)).collect();
+        let mut series: Vec<Series> = lines.iter().map(|(l, y)| Series::new(l, xs, y)).collect();
         if !mx.is_empty() {
             series.push(Series::new("the paper's five positions (Table 2)", &mx, &my).style(Style::Points));
         }

@@ -2,7 +2,7 @@
 
 use brace::algorithms::*;
 use brace::{Data, Model};
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
 use std::hint::black_box;
 
@@ -63,7 +63,6 @@ fn bench_robot(c: &mut Criterion, label: &str, model: &Model) {
             black_box(aba(model, &mut data, black_box(q), black_box(v), black_box(tau))[0]);
         })
     });
-    let _ = BatchSize::SmallInput;
     group.finish();
 }
 

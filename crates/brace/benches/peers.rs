@@ -193,7 +193,6 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     }
     // The shared part of every timed call: the robot, its states and contacts, the solver options.
     let bench = Bench { model: &model, states: &states, contacts: &contacts, modes: &modes, opts: &opts, batches, calls };
-    let mut data = Data::new(&model);
     time_ops(name, "", &bench, &mut data, true, &mut timings);
     // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
     // it too, so the table's figures can be read against what a general engine does here.
@@ -205,7 +204,7 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     }
 
     let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
-    out["planar"] = json!(Data::new(&model).is_planar());
+    out["planar"] = json!(data.is_planar());
     out["spatial_path_timings"] = Value::Object(spatial_timings);
     out
 }

@@ -48,11 +48,11 @@ pub enum Path {
     Circle {
         #[serde(with = "vec3_serde")]
         center: Vec3,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         radius: f64,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         period: f64,
-        #[serde(default, with = "scalar_serde")]
+        #[serde(default, with = "crate::units::num_serde")]
         phase: f64,
     },
     /// Back and forth along a segment, at rest at both ends:
@@ -62,7 +62,7 @@ pub enum Path {
         from: Vec3,
         #[serde(with = "vec3_serde")]
         to: Vec3,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         period: f64,
     },
     /// Lissajous figure-eight in the x-y plane, starting at the centre:
@@ -71,11 +71,11 @@ pub enum Path {
     FigureEight {
         #[serde(with = "vec3_serde")]
         center: Vec3,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         width: f64,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         height: f64,
-        #[serde(with = "scalar_serde")]
+        #[serde(with = "crate::units::num_serde")]
         period: f64,
     },
     /// Piecewise cubic Hermite through `points[i]` at `times[i]`, C1, with monotone (PCHIP,
@@ -334,19 +334,6 @@ fn sample_waypoints(times: &[f64], points: &[Vec3], t: f64) -> PathPoint {
 }
 
 use crate::units::Num as Scalar;
-
-mod scalar_serde {
-    use super::Scalar;
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_f64(*v)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Scalar::deserialize(d).map(|s| s.0)
-    }
-}
 
 /// `[x, y, z]` or `[x, y]` (z = 0).
 mod vec3_serde {

@@ -68,8 +68,6 @@ fn static_braced_two_link_matches_hand_solved_equations() {
     let model = two_link_torque_driven();
     let (l1, l2) = (0.6, 0.4);
     let q1 = 0.5f64;
-    let q2 = -2.0 * (l1 * q1.sin() / l2).asin().abs() - 0.0; // placeholder, replaced below
-    let _ = q2;
     // Choose q2 so the tip is on y = 0: l1 sin q1 + l2 sin(q1 + q2) = 0.
     let q2 = -(l1 * q1.sin() / l2).asin() - q1;
     let q = DVector::from_vec(vec![q1, q2]);
@@ -707,12 +705,11 @@ fn painleve_paradox_is_reported_with_time_and_state() {
 
 #[test]
 fn the_controller_gives_the_same_voltages_from_the_dynamics_kinematics() {
-    use brace::control::{Controller, PdVoltage};
+    use brace::control::Controller;
     for reading in ["measured", "nominal"] {
         let path = repo_path("scenarios/paper/sec4.1-braced.toml");
         let s = brace::study::Scenario::load(&path, &[("controller.reading".into(), reading.into())]).unwrap();
-        let f = &s.file;
-        let mk = || PdVoltage::new(&s.model, s.kp.clone(), s.kd.clone(), f.controller.reading, f.path.clone(), s.ik.clone());
+        let mk = || s.controller();
         let (mut a, mut b) = (mk(), mk());
         let n = s.model.nv();
         let mut kin = Data::new(&s.model);

@@ -3,7 +3,6 @@
 //! counting global allocator.
 
 use brace::contact::{ContactLaw, Mode};
-use brace::control::PdVoltage;
 use brace::sim::integrator::{Rhs, Stages};
 use brace::sim::System;
 use brace::study::Scenario;
@@ -53,7 +52,7 @@ fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
 /// Allocations made by `steps` steps of each integrator from the scenario's initial state.
 fn allocations_of_steps(s: &Scenario, steps: usize) -> [usize; 2] {
     let f = &s.file;
-    let controller = PdVoltage::new(&s.model, s.kp.clone(), s.kd.clone(), f.controller.reading, f.path.clone(), s.ik.clone());
+    let controller = s.controller();
     let mut sys = System::new(&s.model, &s.contacts, f.dynamics, controller, Some(s.hand));
     let dim = sys.layout.len();
     let n = s.model.nv();

@@ -6,22 +6,21 @@
 use super::doc::{Cell, Fmt, Section, Table};
 use crate::plot::{line_chart, Series, Style};
 use anyhow::{Context, Result};
-use brace::study::optimize::{optimize_scenario, pareto_front, Objective, Var};
+use brace::study::optimize::{optimize_scenario, Objective, Pareto, Var};
 use crate::sweep::{interp, paper_positions};
 use brace::study::sweep::{check_points, parse_axis, points, run_sweep};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::path::Path;
 
-const RADII: [&str; 3] = ["0.20", "0.25", "0.30"];
+use super::jobs::RADII;
 const X_RANGE: (f64, f64) = (0.45, 0.90);
 const SWEEP: &str = "brace.x=0.45..0.90:31";
 
 struct Radius {
     r: &'static str,
-    xs: Vec<f64>,
-    eta: Vec<f64>,
-    rms: Vec<f64>,
+    /// The dense sweep: x, efficiency, RMS error and its Pareto front.
+    sweep: Pareto,
     x_opt: f64,
     eta_opt: f64,
     evaluations: usize,
@@ -37,9 +36,7 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
         let pts = points(std::slice::from_ref(&axis));
         let scen = check_points(&file, &[], &pts).map_err(anyhow::Error::msg)?;
         let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(anyhow::Error::msg)?;
-        let xs = axis.numbers.clone().unwrap_or_default();
-        let eta: Vec<f64> = rows.iter().map(|row| row.metric("energy.efficiency")).collect();
-        let rms: Vec<f64> = rows.iter().map(|row| row.metric("tracking.rms")).collect();
+        let sweep = Pareto::from_rows(&axis, &rows);
         let var = Var { key: "brace.x".into(), lo: X_RANGE.0, hi: X_RANGE.1 };
         let opt = optimize_scenario(&file, &[], &[var], &Objective::Efficiency, 11, 1e-4)
             .map_err(anyhow::Error::msg)
@@ -52,13 +49,13 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
                 Ok((name, x, out.summary.energy.efficiency))
             })
             .collect::<Result<_>>()?;
-        per.push(Radius { r, xs, eta, rms, x_opt: opt.x[0], eta_opt: opt.value, evaluations: opt.evaluations, five });
+        per.push(Radius { r, sweep, x_opt: opt.x[0], eta_opt: opt.value, evaluations: opt.evaluations, five });
     }
 
     let mut sec = Section::new("best-bracing", "The best bracing position, found continuously");
     sec.para(format!(
         "The paper compares five bracing positions by hand. Here the bracing position is one continuous variable, x = cos q1(0) (the elbow's place on the table, `brace.x`), and brace finds the x of highest efficiency η for each radius by `brace optimize` (a parallel grid of 11 points brackets the optimum, then argmin's Brent method refines it to 1e-4 of the range), beside a dense sweep of {} points over x = {}..{} m. Measured reading of Eq (34), adaptive integration.",
-        per[0].xs.len(),
+        per[0].sweep.xs.len(),
         X_RANGE.0,
         X_RANGE.1
     ));
@@ -95,7 +92,7 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
             Cell::num(Some(100.0 * (p.eta_opt / middle.2 - 1.0)), Fmt::Fix(2)),
         ]);
         let between = p.five.iter().min_by(|a, b| (a.1 - p.x_opt).abs().total_cmp(&(b.1 - p.x_opt).abs())).map_or("", |f| f.0);
-        let sweep_best = (0..p.xs.len()).max_by(|&a, &b| p.eta[a].total_cmp(&p.eta[b])).unwrap();
+        let sweep_best = (0..p.sweep.xs.len()).max_by(|&a, &b| p.sweep.eta[a].total_cmp(&p.sweep.eta[b])).unwrap();
         sentences.push(format!(
             "r = {} m: best x = {:.4} m (q1(0) = {:.3}π, nearest of the five: {between}), η = {:.5}, {:.1} % above the best of the five ({}) and {:.1} % above Middle; the dense sweep's best grid point is x = {:.3} m (step {:.3} m).",
             p.r,
@@ -105,8 +102,8 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
             100.0 * (p.eta_opt / best5.2 - 1.0),
             best5.0,
             100.0 * (p.eta_opt / middle.2 - 1.0),
-            p.xs[sweep_best],
-            p.xs[1] - p.xs[0]
+            p.sweep.xs[sweep_best],
+            p.sweep.xs[1] - p.sweep.xs[0]
         ));
     }
     sec.table(t);
@@ -114,7 +111,7 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
 
     // Efficiency against x, one curve per radius, the five positions and the optima marked.
     let labels: Vec<String> = per.iter().map(|p| format!("r = {} m", p.r)).collect();
-    let mut series: Vec<Series> = per.iter().zip(&labels).map(|(p, l)| Series::new(l, &p.xs, &p.eta)).collect();
+    let mut series: Vec<Series> = per.iter().zip(&labels).map(|(p, l)| Series::new(l, &p.sweep.xs, &p.sweep.eta)).collect();
     let (fx, fy): (Vec<f64>, Vec<f64>) = per.iter().flat_map(|p| p.five.iter().map(|f| (f.1, f.2))).unzip();
     let (ox, oy): (Vec<f64>, Vec<f64>) = per.iter().map(|p| (p.x_opt, p.eta_opt)).unzip();
     series.push(Series::new("the paper's five positions (Table 2)", &fx, &fy).style(Style::Points));
@@ -124,12 +121,12 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
 
     // Pareto front, r = 0.25.
     let p = &per[1];
-    let front = pareto_front(&p.eta, &p.rms);
-    let (pr, pe): (Vec<f64>, Vec<f64>) = front.iter().map(|&i| (1e3 * p.rms[i], p.eta[i])).unzip();
-    let all_r: Vec<f64> = p.rms.iter().map(|v| 1e3 * v).collect();
-    let (fr, fe): (Vec<f64>, Vec<f64>) = p.five.iter().map(|f| (1e3 * interp(&p.xs, &p.rms, f.1), f.2)).unzip();
+    let front = &p.sweep.front;
+    let (pr, pe): (Vec<f64>, Vec<f64>) = front.iter().map(|&i| (1e3 * p.sweep.err[i], p.sweep.eta[i])).unzip();
+    let all_r: Vec<f64> = p.sweep.err.iter().map(|v| 1e3 * v).collect();
+    let (fr, fe): (Vec<f64>, Vec<f64>) = p.five.iter().map(|f| (1e3 * interp(&p.sweep.xs, &p.sweep.err, f.1), f.2)).unzip();
     let series = vec![
-        Series::new("every bracing x (sweep)", &all_r, &p.eta).style(Style::Points),
+        Series::new("every bracing x (sweep)", &all_r, &p.sweep.eta).style(Style::Points),
         Series::new("Pareto front", &pr, &pe),
         Series::new("the paper's five positions", &fr, &fe).style(Style::Points),
     ];
@@ -139,19 +136,19 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
         "Pareto front, r = 0.25 m: bracing positions no other beats in both efficiency and RMS tracking error",
         &[("x_m", "bracing x (m)"), ("q1_pi", "q1(0) / π"), ("eta", "η"), ("rms_mm", "RMS |e| (mm)")],
     );
-    for &i in &front {
+    for &i in front {
         t.row(vec![
-            Cell::num(Some(p.xs[i]), Fmt::Fix(3)),
-            Cell::num(Some(p.xs[i].acos() / PI), Fmt::Fix(3)),
-            Cell::num(Some(p.eta[i]), Fmt::Fix(5)),
-            Cell::num(Some(1e3 * p.rms[i]), Fmt::Fix(2)),
+            Cell::num(Some(p.sweep.xs[i]), Fmt::Fix(3)),
+            Cell::num(Some(p.sweep.xs[i].acos() / PI), Fmt::Fix(3)),
+            Cell::num(Some(p.sweep.eta[i]), Fmt::Fix(5)),
+            Cell::num(Some(1e3 * p.sweep.err[i]), Fmt::Fix(2)),
         ]);
     }
-    let (lo, hi) = (front.iter().map(|&i| p.xs[i]).fold(f64::INFINITY, f64::min), front.iter().map(|&i| p.xs[i]).fold(f64::NEG_INFINITY, f64::max));
+    let (lo, hi) = (front.iter().map(|&i| p.sweep.xs[i]).fold(f64::INFINITY, f64::min), front.iter().map(|&i| p.sweep.xs[i]).fold(f64::NEG_INFINITY, f64::max));
     sec.para(format!(
         "For r = 0.25 m the front runs over x = {lo:.3}..{hi:.3} m: bracing nearer the hand (larger x) buys accuracy, farther (smaller x, up to the optimum of η) buys efficiency; positions outside that span are worse in both. {} of the {} swept positions are on the front.",
         front.len(),
-        p.xs.len()
+        p.sweep.xs.len()
     ));
     sec.table(t);
     sec.figure("pareto-r0.25", "Each bracing x of the sweep as (RMS error, η), the Pareto front, and the paper's five positions.");

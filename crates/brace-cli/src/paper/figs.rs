@@ -141,7 +141,7 @@ fn error_panels(path: &Path, title: &str, runs: &[(&str, &Done, RGBColor)], with
 }
 
 fn eta(runs: &Runs, j: &Job) -> f64 {
-    runs.val(j, |s| s.energy.efficiency).unwrap_or(f64::NAN)
+    runs.val(j, |s| s.energy.efficiency)
 }
 
 fn categories() -> Vec<&'static str> {
@@ -183,7 +183,7 @@ fn per_position(runs: &Runs, path: &Path, title: &str, y_label: &str, off: bool,
                 .map(|(p, _)| {
                     let mut j = Job::new(&sec43_stem(p, rad), Reading::Measured);
                     j.contact_off = off;
-                    runs.val(&j, f).unwrap_or(f64::NAN)
+                    runs.val(&j, f)
                 })
                 .collect()
         })
@@ -203,7 +203,7 @@ fn joint_energy(runs: &Runs, dir: &Path) -> Result<()> {
         .map(|k| {
             POSITIONS
                 .iter()
-                .map(|(p, _)| runs.val(&Job::new(&sec43_stem(p, "0.25"), Reading::Measured), |s| s.energy.electrical[k]).unwrap_or(f64::NAN))
+                .map(|(p, _)| runs.val(&Job::new(&sec43_stem(p, "0.25"), Reading::Measured), |s| s.energy.electrical[k]))
                 .collect()
         })
         .collect();

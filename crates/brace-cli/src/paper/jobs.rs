@@ -185,9 +185,9 @@ impl Runs {
     pub fn summary(&self, j: &Job) -> Option<&Summary> {
         self.done.get(j).map(|d| &d.out.summary)
     }
-    /// A figure of a run's summary (None when the run failed).
-    pub fn val(&self, j: &Job, f: impl Fn(&Summary) -> f64) -> Option<f64> {
-        self.summary(j).map(f)
+    /// A figure of a run's summary (NaN when the run failed).
+    pub fn val(&self, j: &Job, f: impl Fn(&Summary) -> f64) -> f64 {
+        self.summary(j).map_or(f64::NAN, f)
     }
 }
 

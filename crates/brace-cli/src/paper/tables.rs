@@ -185,7 +185,7 @@ fn per_pos(runs: &Runs, rad: &str, r: Reading, off: bool, f: impl Fn(&Summary) -
         .map(|(p, _)| {
             let mut j = Job::new(&sec43_stem(p, rad), r);
             j.contact_off = off;
-            runs.val(&j, &f).unwrap_or(f64::NAN)
+            runs.val(&j, &f)
         })
         .collect()
 }
@@ -257,7 +257,7 @@ pub fn sec41(runs: &Runs, figs: &[Fig]) -> Section {
             Cell::num(l.map(|l| l.energy.efficiency), F4),
         ]);
     }
-    let g = |j: Job, f: fn(&Summary) -> f64| runs.val(&j, f).unwrap_or(f64::NAN);
+    let g = |j: Job, f: fn(&Summary) -> f64| runs.val(&j, f);
     let un_ey = g(Job::new("sec4.1-unbraced", Reading::Nominal), |s| s.tracking.ey.mean);
     let un_ex = g(Job::new("sec4.1-unbraced", Reading::Nominal), |s| s.tracking.ex.mean);
     let um_rms = g(Job::new("sec4.1-unbraced", Reading::Measured), hand_rms);
@@ -653,9 +653,9 @@ pub fn friction(runs: &Runs) -> Section {
                 ]);
             }
         }
-        let fn_mean = runs.val(&Job::new(stem, Reading::Measured), |s| s.contact.as_ref().map(|c| c.fn_mean).unwrap_or(f64::NAN)).unwrap_or(f64::NAN);
+        let fn_mean = runs.val(&Job::new(stem, Reading::Measured), |s| s.contact.as_ref().map(|c| c.fn_mean).unwrap_or(f64::NAN));
         let mu = runs.get(&Job::new(stem, Reading::Measured)).and_then(|d| d.scenario.contacts.first()).map(|c| c.mu).unwrap_or(f64::NAN);
-        let slips: Vec<f64> = SLIP_EPS.iter().map(|e| runs.val(&Job::new(stem, Reading::Measured).eps(e), |s| s.contact.as_ref().map(|c| c.slip_distance).unwrap_or(f64::NAN)).unwrap_or(f64::NAN)).collect();
+        let slips: Vec<f64> = SLIP_EPS.iter().map(|e| runs.val(&Job::new(stem, Reading::Measured).eps(e), |s| s.contact.as_ref().map(|c| c.slip_distance).unwrap_or(f64::NAN))).collect();
         findings.push(format!(
             "{stem}: RK4 at 10 ms {} at slip_eps = {}; {}. The adaptive runs do not chatter at any slip_eps (their balance closes to round-off), and their slip shrinks from {} mm to {} mm as slip_eps goes from {} to {} m/s: below slip_eps the regularised friction is weaker than μ f_n and lets the elbow creep. Below slip_eps the friction acts as a viscous damper of μ f_n / slip_eps ≈ {} N s/m (mean f_n = {} N) on the sliding speed; an explicit 10 ms step cannot follow that once it gets too stiff.",
             if bad_eps.is_empty() { "does not chatter" } else { "chatters" },
@@ -709,9 +709,11 @@ pub fn claims(runs: &Runs) -> Table {
         "What the paper claims / what brace finds / why they differ (every number computed from this run of `brace paper`)",
         &[("claim", "What the paper claims"), ("finding", "What brace finds"), ("why", "Why they differ")],
     );
-    let g = |j: Job, f: fn(&Summary) -> f64| runs.val(&j, f).unwrap_or(f64::NAN);
+    let g = |j: Job, f: fn(&Summary) -> f64| runs.val(&j, f);
     let ex = |s: &Summary| s.tracking.ex.mean;
     let ey = |s: &Summary| s.tracking.ey.mean;
+    // The unbraced arm's static sag (claims 1 and 2 both explain themselves by it).
+    let unbraced_sag = runs.get(&Job::new("sec4.1-unbraced", Reading::Nominal)).and_then(static_sag);
 
     // 1. Sec 4.1 sag.
     {
@@ -739,7 +741,7 @@ pub fn claims(runs: &Runs) -> Table {
             fmt_num(mm(um_y), S1),
             if measured_tracks { ": the unbraced hand tracks too" } else { "" }
         );
-        let why = match runs.get(&Job::new("sec4.1-unbraced", Reading::Nominal)).and_then(static_sag) {
+        let why = match &unbraced_sag {
             Some(sag) => format!(
                 "Unbraced, joint 1 holds the whole arm: g_1(q(0)) = {} N m against the voltage PD's static stiffness K_p K_m / R = {} N m/rad, so at rest the arm settles {} rad low at joint 1 ({} rad at joints 2-4) and the hand sits at e = ({}, {}) m at the start pose. Averaged along the nominal q_d(t) this quasi-static sag gives a mean e = ({}, {}) m, against ({}, {}) m simulated: gravity against the PD's finite stiffness explains the paper's -0.05 / 0.15 m{}. Under the nominal reading nothing corrects it (q_d(t) is a fixed trajectory). Under the measured reading q3d, q4d are solved from the sagged elbow, so joints 3-4 bring the hand back onto the circle and only their own sag remains. The paper's Figs 3-5 therefore correspond to the nominal reading.",
                 fmt_num(sag.g0[0], F2),
@@ -784,7 +786,7 @@ pub fn claims(runs: &Runs) -> Table {
             fmt_num(u.map(|s| s.energy.efficiency).unwrap_or(f64::NAN), F4),
             fmt_num(b.map(|s| s.energy.efficiency).unwrap_or(f64::NAN), F4),
         );
-        let why = match (u, runs.get(&Job::new("sec4.1-unbraced", Reading::Nominal)).and_then(static_sag)) {
+        let why = match (u, &unbraced_sag) {
             (Some(u), Some(sag)) => format!(
                 "E is almost all copper loss: ∫R i² = {} J of the unbraced {} J ({} %). Joint 1 alone takes E_1 = {} J ({} %) with an RMS current of {} A; holding g_1 needs i_1 = g_1 / K_m = {} A, i.e. R i_1² = {} W, {} J over 10 s. Braced, the table carries that load (mean f_n = {} N) and E_1 falls to {} J.",
                 fmt_num(u.energy.copper_loss, F1),

@@ -1,7 +1,6 @@
 //! Run a scenario: build the controller and the system, simulate, summarise.
 
 use super::scenario::{Scenario, ScenarioFile};
-use crate::control::PdVoltage;
 use crate::metrics::{interval, Constraint, ContactTotals, Energy, Ik, Interval, Motors, Tracking, SCHEMA_VERSION};
 use crate::sim::{simulate, ContactEvent, Recorder, RunStats, SimError, SimOptions, System};
 use crate::trajectory::Path;
@@ -74,7 +73,7 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     let model = &s.model;
     let n = model.nv();
     let f: &ScenarioFile = &s.file;
-    let controller = PdVoltage::new(model, s.kp.clone(), s.kd.clone(), f.controller.reading, f.path.clone(), s.ik.clone());
+    let controller = s.controller();
     let opts = SimOptions { integrator: f.integrator, duration: f.duration, output_rate: f.output_rate, projection: f.projection, dynamics: f.dynamics };
     let mut sys = System::new(model, &s.contacts, f.dynamics, controller, Some(s.hand));
     let mut rec = Recorder::new();
@@ -86,7 +85,7 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     let cols = ["q", "qd", "i"].map(|p| (1..=n).map(|k| rec.column_index(&format!("{p}{k}")).unwrap()).collect::<Vec<_>>());
     let w = rec.columns.len();
     let mut y = DVector::zeros(layout.len());
-    let data = rec.data.clone();
+    let data = &rec.data;
     let mut energies = |row: usize| {
         for (block, c) in cols.iter().enumerate() {
             for k in 0..n {
@@ -99,7 +98,7 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     let last_lap = path_period(&f.path)
         .filter(|p| f.duration >= 2.0 * p - 1e-9)
         .map(|p| interval(&rec, &layout, &names, &stats, f.duration - p, f.duration, &mut energies));
-    let braced = !s.contacts.is_empty();
+    let braced = s.is_braced();
     let summary = Summary {
         schema_version: SCHEMA_VERSION,
         brace_version: env!("CARGO_PKG_VERSION"),

@@ -372,6 +372,12 @@ impl Scenario {
     pub fn is_braced(&self) -> bool {
         !self.contacts.is_empty()
     }
+
+    /// The controller this scenario runs: Eq (31) with the IK of Eq (34).
+    pub fn controller(&self) -> crate::control::PdVoltage {
+        let f = &self.file;
+        crate::control::PdVoltage::new(&self.model, self.kp.clone(), self.kd.clone(), f.controller.reading, f.path.clone(), self.ik.clone())
+    }
 }
 
 /// Largest IK shortfall over the path at the nominal braced pose, and the fraction of samples

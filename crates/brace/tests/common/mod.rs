@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use brace::model::{Body, Joint, JointKind, Model, Motor};
-use brace::spatial::{axis_angle, rpy, Inertia, Mat3, Transform, Vec3};
+use brace::spatial::{rpy, Inertia, Mat3, Transform, Vec3};
 use nalgebra::DVector;
 use proptest::prelude::*;
 
@@ -120,7 +120,6 @@ pub fn build_model(links: &[LinkParams], gravity: Vec3) -> Model {
         });
         motors.push(l.motor.map(|(im, k)| motor(im, k)));
     }
-    let _ = axis_angle;
     Model::new("random", "random".into(), bodies, joints, motors, gravity, vec![]).expect("valid random model")
 }
 
