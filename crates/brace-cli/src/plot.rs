@@ -214,19 +214,7 @@ pub fn line_chart(
     y_label: &str,
     series: &[Series],
 ) -> Result<()> {
-    let fig = LinesFigure {
-        title,
-        panels: vec![PanelSpec {
-            title: None,
-            x_label,
-            y_label,
-            series,
-            markers: &[],
-            equal_aspect: false,
-            y_labels: 8,
-        }],
-    };
-    write_png_svg(path_stem, FIG_SIZE, &fig)
+    single_panel(path_stem, title, x_label, y_label, series, &[], false)
 }
 
 /// Like [`line_chart`] but with equal scaling of x and y (a circle looks round), and `markers`
@@ -239,17 +227,22 @@ pub fn xy_chart(
     series: &[Series],
     markers: &[Marker],
 ) -> Result<()> {
+    single_panel(path_stem, title, x_label, y_label, series, markers, true)
+}
+
+/// One untitled panel under the figure's title.
+fn single_panel(
+    path_stem: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    markers: &[Marker],
+    equal_aspect: bool,
+) -> Result<()> {
     let fig = LinesFigure {
         title,
-        panels: vec![PanelSpec {
-            title: None,
-            x_label,
-            y_label,
-            series,
-            markers,
-            equal_aspect: true,
-            y_labels: 8,
-        }],
+        panels: vec![PanelSpec { title: None, x_label, y_label, series, markers, equal_aspect, y_labels: 8 }],
     };
     write_png_svg(path_stem, FIG_SIZE, &fig)
 }

@@ -25,6 +25,13 @@ pub struct Tracking {
     pub ey: Stat,
 }
 
+impl Tracking {
+    /// RMS of the error's length, `sqrt(rms(e_x)^2 + rms(e_y)^2)` (m).
+    pub fn rms(&self) -> f64 {
+        (self.ex.rms.powi(2) + self.ey.rms.powi(2)).sqrt()
+    }
+}
+
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Energy {
     /// `W_i`, Eq (35), per joint (J).

@@ -66,7 +66,7 @@ impl Objective {
         match self {
             Objective::Efficiency => s.energy.efficiency,
             Objective::ElectricalEnergy => s.energy.electrical_sum,
-            Objective::RmsError => (s.tracking.ex.rms.powi(2) + s.tracking.ey.rms.powi(2)).sqrt(),
+            Objective::RmsError => s.tracking.rms(),
             Objective::Weighted(_) => self.cost(s),
         }
     }

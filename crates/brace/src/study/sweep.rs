@@ -126,7 +126,7 @@ pub fn flat_metrics(s: &Summary) -> Vec<(String, f64)> {
         ("tracking.ey.mean".into(), s.tracking.ey.mean),
         ("tracking.ey.rms".into(), s.tracking.ey.rms),
         ("tracking.ey.max".into(), s.tracking.ey.max),
-        ("tracking.rms".into(), (s.tracking.ex.rms.powi(2) + s.tracking.ey.rms.powi(2)).sqrt()),
+        ("tracking.rms".into(), s.tracking.rms()),
         ("energy.work_sum".into(), s.energy.work_sum),
         ("energy.electrical_sum".into(), s.energy.electrical_sum),
         ("energy.efficiency".into(), s.energy.efficiency),
