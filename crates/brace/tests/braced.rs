@@ -340,7 +340,7 @@ fn two_contact_setup() -> (Model, Vec<Contact>, DVector<f64>) {
 #[test]
 fn adaptive_run_keeps_nonlinear_constraints_below_1e_9() {
     let (model, contacts, q0) = two_contact_setup();
-    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01 };
+    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS };
     let out = braced_run(&model, &contacts, &q0, dp, 20.0, false);
     assert!(out.max_gap < 1e-9, "max |C| = {:e}", out.max_gap);
     let out = braced_run(&model, &contacts, &q0, dp, 20.0, true);
@@ -363,7 +363,7 @@ fn rk4_drift_with_and_without_stabilisation() {
 #[test]
 fn energy_balances_close_with_adaptive_integration() {
     let (model, contacts, q0) = two_contact_setup();
-    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01 };
+    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS };
     let out = braced_run(&model, &contacts, &q0, dp, 20.0, false);
     eprintln!("DOPRI 1e-10: electrical residual {:.3e} J, link residual {:.3e} J of E = {:.4} J", out.electrical_residual, out.link_residual, out.electrical);
     assert!(out.electrical_residual.abs() < 1e-8 * out.electrical);
@@ -435,7 +435,7 @@ fn coulomb_lift_off_happens_when_f_n_crosses_zero() {
     let tip = model.point("tip").unwrap();
     let contacts = [Contact { name: "tip".into(), body: 0, point: tip.position, surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu: 0.5, slip_eps: 1e-3 }];
     let o = SimOptions {
-        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.01 },
+        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS },
         duration: 3.0,
         output_rate: 100.0,
         projection: false,
@@ -469,7 +469,7 @@ fn coulomb_touchdown_is_an_inelastic_impact() {
     let tip = model.point("tip").unwrap();
     let contacts = [Contact { name: "tip".into(), body: 0, point: tip.position, surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu: 0.5, slip_eps: 1e-3 }];
     let o = SimOptions {
-        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.005 },
+        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.005, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS },
         duration: 2.0,
         output_rate: 200.0,
         projection: false,
@@ -526,7 +526,7 @@ fn coulomb_sticks_below_mu_f_n_and_slips_above_at_the_predicted_threshold() {
     let model = sled(m1, m2);
     let contacts = [Contact { name: "block".into(), body: 1, point: Vec3::zeros(), surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu, slip_eps: 1e-3 }];
     let o = SimOptions {
-        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.01 },
+        integrator: Integrator::DormandPrince { rtol: 1e-10, atol: 1e-12, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS },
         duration: 5.0,
         output_rate: 100.0,
         projection: false,
@@ -680,7 +680,7 @@ fn painleve_paradox_is_reported_with_time_and_state() {
     let run = |mu: f64, vx: f64| {
         let contacts = [Contact { name: "end".into(), body: 2, point: end.position, surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu, slip_eps: 1e-3 }];
         let o = SimOptions {
-            integrator: Integrator::DormandPrince { rtol: 1e-9, atol: 1e-12, max_step: 0.01 },
+            integrator: Integrator::DormandPrince { rtol: 1e-9, atol: 1e-12, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS },
             duration: 0.05,
             output_rate: 100.0,
             projection: false,

@@ -1007,7 +1007,7 @@ pub fn method(runs: &Runs, wall: f64, figures_secs: f64, threads: usize) -> Sect
             d.scenario.kp[0], d.scenario.kd[0], d.scenario.file.controller.ik_soft_band
         ));
         let integ = match d.scenario.file.integrator {
-            brace::sim::Integrator::DormandPrince { rtol, atol, max_step } => format!("adaptive Dormand-Prince 5(4), rtol = {rtol:e}, atol = {atol:e}, largest step {max_step} s"),
+            brace::sim::Integrator::DormandPrince { rtol, atol, max_step, .. } => format!("adaptive Dormand-Prince 5(4), rtol = {rtol:e}, atol = {atol:e}, largest step {max_step} s"),
             brace::sim::Integrator::Rk4 { step } => format!("RK4 at {step} s"),
         };
         items.push(format!(

@@ -16,11 +16,30 @@ pub enum Integrator {
         atol: f64,
         #[serde(default = "default_max_step")]
         max_step: f64,
+        /// Budget of attempted steps (accepted and rejected) for the whole run: a stiff or
+        /// singular stretch stops with a named reason instead of crawling without end.
+        #[serde(default = "default_max_steps", skip_serializing_if = "is_default_max_steps")]
+        max_steps: u64,
     },
 }
 
 fn default_max_step() -> f64 {
     0.01
+}
+
+/// Default budget of attempted adaptive steps in one run. A smooth 10 s paper run takes a few
+/// thousand; 10^6 is about 7 * 10^6 evaluations, seconds of work on the robots brace ships.
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+
+/// Most fixed steps one RK4 run may take (`duration / integrator.step`).
+pub const MAX_RK4_STEPS: f64 = 1e8;
+
+fn default_max_steps() -> u64 {
+    DEFAULT_MAX_STEPS
+}
+
+fn is_default_max_steps(n: &u64) -> bool {
+    *n == DEFAULT_MAX_STEPS
 }
 
 impl Integrator {
@@ -29,11 +48,13 @@ impl Integrator {
             Integrator::Rk4 { step } if !(step.is_finite() && step > 0.0) => {
                 Err(format!("integrator.step = {step} must be positive"))
             }
-            Integrator::DormandPrince { rtol, atol, max_step } => {
+            Integrator::DormandPrince { rtol, atol, max_step, max_steps } => {
                 if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
                     Err(format!("integrator.rtol = {rtol}, atol = {atol} must be positive"))
                 } else if !(max_step.is_finite() && max_step > 0.0) {
                     Err(format!("integrator.max_step = {max_step} must be positive"))
+                } else if max_steps == 0 {
+                    Err("integrator.max_steps = 0 must be at least 1".to_string())
                 } else {
                     Ok(())
                 }

@@ -99,8 +99,19 @@ pub enum SimError {
     Dynamics { t: f64, q: Vec<f64>, qd: Vec<f64>, source: DynamicsError },
     #[error("at t = {t:.6} s, q = {q:?}: {what}")]
     Contact { t: f64, q: Vec<f64>, what: String },
-    #[error("at t = {t:.6} s the step size fell to {h:.3e} s: the problem is too stiff or discontinuous for the tolerances")]
-    StepTooSmall { t: f64, h: f64 },
+    #[error(
+        "at t = {t:.6} s of duration = {duration} s the adaptive step fell to {h:.3e} s, below the floor of {floor:.3e} s \
+         (1e-12 of the dynamics' time scale {scale:.3e} s), after {steps} accepted and {rejected} rejected steps: the dynamics \
+         there are too stiff, singular or discontinuous for integrator.rtol/atol (q = {q:?}); loosen the tolerances, \
+         or look at the state for a singular pose or a contact that cannot settle"
+    )]
+    StepTooSmall { t: f64, h: f64, floor: f64, scale: f64, duration: f64, steps: usize, rejected: usize, q: Vec<f64> },
+    #[error(
+        "at t = {t:.6} s of duration = {duration} s the run used its budget of integrator.max_steps = {budget} attempted steps \
+         ({steps} accepted, {rejected} rejected; last step {h:.3e} s): the dynamics there are too stiff or singular to \
+         integrate in bounded work (q = {q:?}); raise integrator.max_steps, loosen integrator.rtol/atol, or shorten duration"
+    )]
+    StepBudget { t: f64, h: f64, duration: f64, budget: u64, steps: usize, rejected: usize, q: Vec<f64> },
     #[error("invalid options: {0}")]
     Options(String),
     #[error("at t = {t:.6} s the state is not finite (q = {q:?})")]
@@ -325,13 +336,7 @@ pub fn simulate<C: Controller>(
     i0: &DVector<f64>,
     recorder: &mut Recorder,
 ) -> Result<(DVector<f64>, RunStats), SimError> {
-    opts.integrator.validate().map_err(SimError::Options)?;
-    if !(opts.duration.is_finite() && opts.duration > 0.0) {
-        return Err(SimError::Options(format!("duration = {} must be positive", opts.duration)));
-    }
-    if !(opts.output_rate.is_finite() && opts.output_rate > 0.0) {
-        return Err(SimError::Options(format!("output_rate = {} must be positive", opts.output_rate)));
-    }
+    let n_out = check_options(opts, recorder::columns(sys).len())?;
     let l = sys.layout;
     let dim = l.len();
     let mut y = DVector::zeros(dim);
@@ -355,13 +360,14 @@ pub fn simulate<C: Controller>(
     run.eval(sys, t, &y, &mut stats)?;
     sys.events(&mut run.g_prev);
     track_gap(sys, &mut stats);
-    let n_out = (opts.duration * opts.output_rate + 1e-9).floor() as usize;
     let mut next_out = 0usize;
-    recorder.start(sys, opts);
+    recorder.start(sys, n_out + 1);
     let mut h = match opts.integrator {
         Integrator::Rk4 { step } => step,
         Integrator::DormandPrince { max_step, .. } => max_step.min(1e-3),
     };
+    let scale = time_scale(sys.model, &sys.opts, opts.duration);
+    let h_floor = (1e-12 * scale).max(1e-14 * opts.duration.max(1.0));
     let mut y_new = DVector::zeros(dim);
     let mut f_new = DVector::zeros(dim);
     let t_end = opts.duration;
@@ -373,7 +379,11 @@ pub fn simulate<C: Controller>(
                 run.stages.rk4(sys, t, &y, h_try, &mut y_new).map_err(|e| dyn_err(sys, t, &y, e))?;
                 stats.evaluations += 3;
             }
-            Integrator::DormandPrince { rtol, atol, max_step } => {
+            Integrator::DormandPrince { rtol, atol, max_step, max_steps } => {
+                if (stats.steps + stats.rejected) as u64 >= max_steps {
+                    let q = y.rows_range(l.q()).iter().copied().collect();
+                    return Err(SimError::StepBudget { t, h: h_try, duration: t_end, budget: max_steps, steps: stats.steps, rejected: stats.rejected, q });
+                }
                 run.stages.dopri(sys, t, &y, h_try, &mut y_new).map_err(|e| dyn_err(sys, t, &y, e))?;
                 stats.evaluations += 6;
                 let err = error_norm(&run.stages.err, &y, &y_new, rtol, atol);
@@ -381,8 +391,9 @@ pub fn simulate<C: Controller>(
                 if !(err <= 1.0) {
                     stats.rejected += 1;
                     h = h_try * factor.min(1.0);
-                    if h < 1e-14 * t_end.max(1.0) {
-                        return Err(SimError::StepTooSmall { t, h });
+                    if h < h_floor {
+                        let q = y.rows_range(l.q()).iter().copied().collect();
+                        return Err(SimError::StepTooSmall { t, h, floor: h_floor, scale, duration: t_end, steps: stats.steps, rejected: stats.rejected, q });
                     }
                     // k[0] is still f(t, y): restore the evaluation state for the next attempt.
                     continue;
@@ -428,15 +439,23 @@ pub fn simulate<C: Controller>(
         }
         // Recorder: output times in [t, t_step] from the dense output of this step (prepared
         // only when an output time falls inside the step, not on its end).
+        // The workspace holds the evaluation at the step's end until a dense-output evaluation
+        // overwrites it; a row at the step's end is then evaluated again, never read stale.
         let mut dense_ready = false;
+        let mut at_end = true;
         while next_out <= n_out && (next_out as f64) / opts.output_rate <= t_step + 1e-12 {
             let to = next_out as f64 / opts.output_rate;
             next_out += 1;
             if (to - t_step).abs() <= 1e-12 * t_step.max(1.0) {
-                // The step ends on the output time and the workspace holds that state already.
+                if !at_end {
+                    sys.eval(t_step, &y_new, &mut run.f_out).map_err(|e| dyn_err(sys, t_step, &y_new, e))?;
+                    stats.evaluations += 1;
+                    at_end = true;
+                }
                 recorder.record(sys, to, &y_new);
                 continue;
             }
+            at_end = false;
             if !dense_ready {
                 run.stages.prepare_dense(&y, &y_new, &f_new);
                 dense_ready = true;
@@ -474,6 +493,66 @@ pub fn simulate<C: Controller>(
     }
     stats.jumps = sys.jumps;
     Ok((y, stats))
+}
+
+/// Largest duration of one run (s): past it, time stamps lose the resolution of short steps.
+pub const MAX_DURATION: f64 = 1e6;
+
+/// Most values (rows times columns) the recorder holds: 2^27 values, 1 GiB of f64.
+pub const MAX_RECORDED_VALUES: f64 = 134_217_728.0;
+
+/// Check the options of a run before any work and return the index of the last output row.
+fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
+    opts.integrator.validate().map_err(SimError::Options)?;
+    let d = opts.duration;
+    if !(d.is_finite() && d > 0.0) {
+        return Err(SimError::Options(format!("duration = {d} must be a positive number of seconds")));
+    }
+    if d > MAX_DURATION {
+        return Err(SimError::Options(format!("duration = {d:e} s is above brace's bound of {MAX_DURATION:e} s per run; split the run")));
+    }
+    let rate = opts.output_rate;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(SimError::Options(format!("output_rate = {rate} must be a positive rate in Hz")));
+    }
+    // Rows at 0, 1/rate, ..., floor(duration * rate)/rate: the metrics need the first and a last.
+    let last = (d * rate + 1e-9).floor();
+    if last < 1.0 {
+        return Err(SimError::Options(format!(
+            "output_rate = {rate} Hz over duration = {d} s records only the row at t = 0; the metrics need at least two rows: raise output_rate to at least {:.6e} Hz or lengthen duration",
+            1.0 / d
+        )));
+    }
+    let values = (last + 1.0) * columns as f64;
+    if values > MAX_RECORDED_VALUES {
+        return Err(SimError::Options(format!(
+            "output_rate = {rate} Hz over duration = {d} s records {:.0} rows of {columns} columns = {values:.3e} values, above the recorder's bound of {MAX_RECORDED_VALUES:.3e} (1 GiB); lower output_rate to at most {:.3e} Hz or shorten duration",
+            last + 1.0,
+            (MAX_RECORDED_VALUES / columns as f64 - 1.0) / d
+        )));
+    }
+    if let Integrator::Rk4 { step } = opts.integrator {
+        let steps = (d / step).ceil();
+        if steps > integrator::MAX_RK4_STEPS {
+            return Err(SimError::Options(format!(
+                "duration / integrator.step = {d} s / {step:e} s = {steps:.3e} RK4 steps, above brace's bound of {:.0e} per run; lengthen integrator.step or shorten duration",
+                integrator::MAX_RK4_STEPS
+            )));
+        }
+    }
+    Ok(last as usize)
+}
+
+/// The shortest time scale of the dynamics (s): the motors' electrical time constants L/R
+/// (unless quasi-static), bounded by the duration. The adaptive step floor is 1e-12 of it (a located discontinuity
+/// needs steps near atol / rate of change; the step budget, not the floor, bounds the work).
+fn time_scale(model: &Model, opts: &ConstrainedOptions, duration: f64) -> f64 {
+    let electrical = if opts.quasi_static_motor {
+        f64::INFINITY
+    } else {
+        model.motors.iter().flatten().map(|m| m.inductance / m.resistance).filter(|x| *x > 0.0).fold(f64::INFINITY, f64::min)
+    };
+    electrical.min(duration)
 }
 
 /// Integrator workspace.

@@ -1,6 +1,6 @@
 //! The recorder: one row per output time, preallocated, so recording allocates nothing.
 
-use super::{SimOptions, System};
+use super::System;
 use crate::algorithms::point_position;
 use crate::control::Controller;
 use nalgebra::DVector;
@@ -38,50 +38,58 @@ impl Recorder {
         Some(self.data.iter().skip(k).step_by(w).copied().collect())
     }
 
-    pub(super) fn start<C: Controller>(&mut self, sys: &System<'_, C>, opts: &SimOptions) {
-        let m = sys.model;
-        let n = m.nv();
-        let mut cols = vec!["t".to_string()];
-        for (prefix, _) in [("q", 0), ("qd", 0), ("qdd", 0), ("i", 0), ("v", 0), ("tau", 0)] {
-            for k in 0..n {
-                cols.push(format!("{prefix}{}", k + 1));
-            }
-        }
-        for c in sys.contacts {
-            for s in ["fn", "ft", "ft_x", "ft_y", "ft_z", "contact_x", "contact_y", "contact_z", "gap", "slip_speed", "mode"] {
-                cols.push(format!("{}_{s}", c.name));
-            }
-        }
-        for p in &m.points {
-            for s in ["x", "y", "z"] {
-                cols.push(format!("{}_{s}", p.name));
-            }
-        }
-        for s in ["hand_xd", "hand_yd", "ex", "ey", "ik_clamped", "ik_shortfall"] {
-            cols.push(s.to_string());
-        }
-        // The quadratures, so that any interval's integrals are differences of two rows.
-        for k in 0..n {
-            cols.push(format!("W{}", k + 1));
-        }
-        for k in 0..n {
-            cols.push(format!("E{}", k + 1));
-        }
-        for s in ["copper", "gear_loss", "joint_loss", "friction_work", "normal_work", "int_ex", "int_ex2", "int_ey", "int_ey2"] {
-            cols.push(s.to_string());
-        }
-        for c in sys.contacts {
-            cols.push(format!("{}_slip_distance", c.name));
-            cols.push(format!("{}_fn_integral", c.name));
-        }
-        for s in ["jump_impact_link", "jump_impact_rotor", "jump_projection_link", "jump_projection_rotor", "jump_projection_potential"] {
-            cols.push(s.to_string());
-        }
-        self.columns = cols;
+    /// Start a run of `rows` rows (checked against the recorder's bound by the caller).
+    pub(super) fn start<C: Controller>(&mut self, sys: &System<'_, C>, rows: usize) {
+        self.columns = columns(sys);
         self.data.clear();
-        let rows = (opts.duration * opts.output_rate).floor() as usize + 2;
         self.data.reserve(rows * self.columns.len());
     }
+}
+
+/// The column names of a run of `sys`.
+pub(super) fn columns<C: Controller>(sys: &System<'_, C>) -> Vec<String> {
+    let m = sys.model;
+    let n = m.nv();
+    let mut cols = vec!["t".to_string()];
+    for (prefix, _) in [("q", 0), ("qd", 0), ("qdd", 0), ("i", 0), ("v", 0), ("tau", 0)] {
+        for k in 0..n {
+            cols.push(format!("{prefix}{}", k + 1));
+        }
+    }
+    for c in sys.contacts {
+        for s in ["fn", "ft", "ft_x", "ft_y", "ft_z", "contact_x", "contact_y", "contact_z", "gap", "slip_speed", "mode"] {
+            cols.push(format!("{}_{s}", c.name));
+        }
+    }
+    for p in &m.points {
+        for s in ["x", "y", "z"] {
+            cols.push(format!("{}_{s}", p.name));
+        }
+    }
+    for s in ["hand_xd", "hand_yd", "ex", "ey", "ik_clamped", "ik_shortfall"] {
+        cols.push(s.to_string());
+    }
+    // The quadratures, so that any interval's integrals are differences of two rows.
+    for k in 0..n {
+        cols.push(format!("W{}", k + 1));
+    }
+    for k in 0..n {
+        cols.push(format!("E{}", k + 1));
+    }
+    for s in ["copper", "gear_loss", "joint_loss", "friction_work", "normal_work", "int_ex", "int_ex2", "int_ey", "int_ey2"] {
+        cols.push(s.to_string());
+    }
+    for c in sys.contacts {
+        cols.push(format!("{}_slip_distance", c.name));
+        cols.push(format!("{}_fn_integral", c.name));
+    }
+    for s in ["jump_impact_link", "jump_impact_rotor", "jump_projection_link", "jump_projection_rotor", "jump_projection_potential"] {
+        cols.push(s.to_string());
+    }
+    cols
+}
+
+impl Recorder {
 
     pub(super) fn record<C: Controller>(&mut self, sys: &System<'_, C>, t: f64, y: &DVector<f64>) {
         let l = sys.layout;
