@@ -16,6 +16,7 @@ use crate::algorithms::{
     constrained_dynamics_from_kinematics, link_kinetic_energy, point_position, position_correction, potential_energy,
     rotor_kinetic_energy, update_kinematics, velocity_impulse, ConstrainedData, ConstrainedOptions, DynamicsError,
 };
+use crate::algorithms::constrained::SLIP_SPEED_MIN;
 use crate::contact::{Contact, ContactLaw, Mode};
 use crate::control::Controller;
 use crate::model::{Data, Model};
@@ -424,6 +425,17 @@ pub fn simulate<C: Controller>(
         };
         let t_step = t + step_h;
         track_gap(sys, &mut stats);
+        // Slipping contacts follow the sliding velocity from step to step: the slip-to-stick event
+        // tests v_t . d with d the direction at the step's start, so a 2D slip whose direction
+        // turns as it decays to rest still ends in a located event (read here, where the
+        // workspace holds the step's end).
+        for (c, d) in run.slip_dir.iter_mut().enumerate() {
+            let st = &sys.cd.contacts[c];
+            *d = match sys.modes[c] {
+                Mode::Slip { .. } if fired.is_none_or(|slot| slot / 2 != c) && st.slip_speed > SLIP_SPEED_MIN => Some((st.slip_velocity / st.slip_speed, st.slip_speed)),
+                _ => None,
+            };
+        }
         // Time the paper's bilateral table spends pulling (f_n < 0), linear within the step.
         for c in 0..sys.contacts.len() {
             if sys.modes[c] == Mode::Bilateral {
@@ -474,6 +486,13 @@ pub fn simulate<C: Controller>(
         t = t_step;
         y.copy_from(&y_new);
         stats.steps += 1;
+        for (c, d) in run.slip_dir.iter().enumerate() {
+            if let Some((dir, speed)) = *d {
+                sys.modes[c] = Mode::Slip { dir };
+                // v_t . d at the step's end with the new d: the sliding speed.
+                run.g_new[2 * c + 1] = speed;
+            }
+        }
         let mut changed = false;
         if let Some(slot) = fired {
             handle_event(sys, &mut run, t, &mut y, slot, &mut stats)?;
@@ -562,6 +581,8 @@ struct Runner {
     g_new: Vec<f64>,
     g_try: Vec<f64>,
     g_lo: Vec<f64>,
+    /// Direction and speed of each slipping contact at the step's end.
+    slip_dir: Vec<Option<(Vec3, f64)>>,
     y_out: DVector<f64>,
     f_out: DVector<f64>,
     y_try: DVector<f64>,
@@ -576,6 +597,7 @@ impl Runner {
             g_new: vec![0.0; 2 * n_contacts],
             g_try: vec![0.0; 2 * n_contacts],
             g_lo: vec![0.0; 2 * n_contacts],
+            slip_dir: vec![None; n_contacts],
             y_out: DVector::zeros(dim),
             f_out: DVector::zeros(dim),
             y_try: DVector::zeros(dim),
@@ -788,6 +810,12 @@ fn settle_closed<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f6
         return Ok(());
     }
     sys.modes[c] = Mode::Stick { anchor: r };
+    if slip.norm() > 0.0 {
+        // A slip that came to rest in the tangent plane stops exactly: the residual below the
+        // slip threshold (round-off, or the part across the last sliding direction) is removed by
+        // a stick impulse, its (tiny) kinetic energy counted with the impacts'.
+        stop_residual_slip(sys, t, y)?;
+    }
     run.eval(sys, t, y, stats)?;
     let st = sys.cd.contacts[c];
     if st.f_n < 0.0 {
@@ -800,6 +828,31 @@ fn settle_closed<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f6
     }
     // Friction cone violated: slip against the direction the stick force held.
     enter_slip(sys, run, t, y, c, -st.f_t / ft, stats)
+}
+
+/// Remove the residual velocities of the closed contacts by an inelastic impulse, booking its
+/// kinetic energy with the impacts'. The impulse is a projection in the metric of `M + J_m`, so
+/// the energy it removes is `dq^T (M + J_m) dq / 2` exactly (not a difference of two nearly
+/// equal energies, whose round-off could show as a gain).
+fn stop_residual_slip<C: Controller>(sys: &mut System<'_, C>, t: f64, y: &mut DVector<f64>) -> Result<(), SimError> {
+    let l = sys.layout;
+    sys.split(y);
+    update_kinematics(sys.model, &mut sys.data, &sys.q, &sys.qd);
+    let model = sys.model;
+    velocity_impulse(model, &mut sys.data, &mut sys.cd, sys.contacts, &sys.modes, &sys.q, &sys.qd, false)
+        .map_err(|e| SimError::Dynamics { t, q: sys.q.iter().copied().collect(), qd: sys.qd.iter().copied().collect(), source: e })?;
+    let dq = &sys.cd.qdd;
+    let (mut link, mut rotor) = (0.0, 0.0);
+    for i in 0..l.n {
+        y[l.n + i] += dq[i];
+        rotor += 0.5 * model.jm[i] * dq[i] * dq[i];
+        for k in 0..l.n {
+            link += 0.5 * dq[i] * (sys.cd.mass[(i, k)] - if i == k { model.jm[i] } else { 0.0 }) * dq[k];
+        }
+    }
+    sys.jumps.impact_link -= link.max(0.0);
+    sys.jumps.impact_rotor -= rotor;
+    Ok(())
 }
 
 /// Switch contact `c` to sliding along `dir`, checking that sliding is consistent: the surface
