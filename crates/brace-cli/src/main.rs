@@ -1,5 +1,6 @@
 //! `brace`: the command-line tool. Thin over the library: parse, call, print, write files.
 
+mod args;
 mod dynamics;
 mod figures;
 mod optimize;
@@ -44,9 +45,52 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", chain_message(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The error and its causes joined by ": ", each cause once: a library error whose message
+/// already ends with its source's text (thiserror's `{source}`) does not repeat it.
+pub fn chain_message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !last.is_empty() && last.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+        last = text;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::chain_message;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("singular system")]
+    struct Inner;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("at t = 1 s: {source}")]
+    struct Outer {
+        source: Inner,
+    }
+
+    #[test]
+    fn a_cause_already_in_its_parent_message_is_printed_once() {
+        let e = anyhow::Error::new(Outer { source: Inner }).context("running x.toml");
+        assert_eq!(format!("{e:#}"), "running x.toml: at t = 1 s: singular system: singular system");
+        assert_eq!(chain_message(&e), "running x.toml: at t = 1 s: singular system");
+        let plain = anyhow::anyhow!("bad").context("loading");
+        assert_eq!(chain_message(&plain), "loading: bad");
     }
 }
 

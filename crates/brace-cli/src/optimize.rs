@@ -25,16 +25,16 @@ pub struct Args {
     #[arg(long)]
     unbraced: bool,
     /// Points of the coarse parallel grid that brackets the optimum (per variable).
-    #[arg(long, default_value_t = 11)]
+    #[arg(long, default_value_t = 11, value_parser = crate::args::grid)]
     grid: usize,
     /// Tolerance on the optimum, relative to the range.
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-4, value_parser = crate::args::tol, allow_hyphen_values = true)]
     tol: f64,
     /// Also map the Pareto front between efficiency and RMS tracking error (one variable).
     #[arg(long)]
     pareto: bool,
     /// Points of the Pareto sweep.
-    #[arg(long, default_value_t = 46)]
+    #[arg(long, default_value_t = 46, value_parser = crate::args::pareto_points, allow_hyphen_values = true)]
     pareto_points: usize,
     #[arg(long)]
     out: Option<PathBuf>,

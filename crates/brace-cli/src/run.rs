@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// Scenario file (TOML, docs/scenario-file.md).
     scenario: PathBuf,
-    /// Output directory (default out/NAME).
+    /// Output directory (default out/NAME; with --json, no files unless --out is given). The files
+    /// of an earlier run there (listed in its `.brace-run`) are removed first.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the summary as JSON on stdout (and nothing else there).
+    /// Print the summary as JSON on stdout (and nothing else there); writes no files without --out.
     #[arg(long)]
     json: bool,
     /// Run without the contact (the unbraced counterpart): contact.enabled = false.
@@ -43,7 +44,12 @@ pub fn run_cmd(a: Args) -> Result<()> {
     let scenario = Scenario::load(&a.scenario, &ov)?;
     let out = run(&scenario).with_context(|| format!("running {}", a.scenario.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(scenario.name() + if a.unbraced { "-unbraced" } else { "" }));
-    write_run(&dir, &out, !a.no_plots)?;
+    // `--json` alone is a query: it prints the summary and writes nothing.
+    if a.out.is_some() || !a.json {
+        let before = clear_earlier_run(&dir)?;
+        write_run(&dir, &out, !a.no_plots)?;
+        record_run(&dir, &before)?;
+    }
     if a.json {
         crate::print_stdout(&serde_json::to_string_pretty(&out.summary)?)?;
     } else {
@@ -62,6 +68,60 @@ pub fn run_cmd(a: Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The list of the files a `brace run` wrote into its folder, one name a line.
+pub const MANIFEST: &str = ".brace-run";
+
+/// Make `dir` ready for a run: create it, or remove the files an earlier run listed in its
+/// manifest (and nothing else). A folder holding a run without a manifest is refused rather than
+/// mixed into. Returns the names left in the folder.
+pub fn clear_earlier_run(dir: &Path) -> Result<std::collections::BTreeSet<std::ffi::OsString>> {
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!("--out {}: is a file, not a folder", dir.display());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let manifest = dir.join(MANIFEST);
+    match std::fs::read_to_string(&manifest) {
+        Ok(list) => {
+            for name in list.lines().map(str::trim).filter(|l| !l.is_empty()) {
+                // Only plain names in this folder: a tampered manifest cannot remove anything else.
+                let plain = Path::new(name).file_name().is_some_and(|f| f == std::ffi::OsStr::new(name)) && !name.starts_with('.');
+                let path = dir.join(name);
+                if plain && path.is_file() {
+                    std::fs::remove_file(&path).with_context(|| format!("removing the earlier run's {}", path.display()))?;
+                }
+            }
+            std::fs::remove_file(&manifest).with_context(|| format!("removing {}", manifest.display()))?;
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if let Some(f) = ["summary.json", "timeseries.csv"].into_iter().find(|f| dir.join(f).exists()) {
+                anyhow::bail!(
+                    "{} holds an earlier run ({f}) without its list of files ({MANIFEST}), so brace cannot tell its files from yours: remove the folder or give another --out",
+                    dir.display()
+                );
+            }
+        }
+        Err(e) => return Err(e).with_context(|| format!("reading {}", manifest.display())),
+    }
+    Ok(names(dir)?)
+}
+
+fn names(dir: &Path) -> Result<std::collections::BTreeSet<std::ffi::OsString>> {
+    let entries = std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))?;
+    Ok(entries.filter_map(|e| e.ok()).map(|e| e.file_name()).collect())
+}
+
+/// Write the manifest: every name in `dir` that was not there `before` the run.
+pub fn record_run(dir: &Path, before: &std::collections::BTreeSet<std::ffi::OsString>) -> Result<()> {
+    let mut list = String::new();
+    for name in names(dir)?.difference(before) {
+        if let Some(n) = name.to_str().filter(|n| !n.starts_with('.')) {
+            list.push_str(n);
+            list.push('\n');
+        }
+    }
+    write_atomic(&dir.join(MANIFEST), list.as_bytes())
 }
 
 /// Write summary.json alone (atomically).

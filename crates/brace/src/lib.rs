@@ -18,6 +18,7 @@
 pub mod algorithms;
 pub mod contact;
 pub mod control;
+pub mod fields;
 pub mod ik;
 pub mod linalg;
 pub mod metrics;

@@ -29,9 +29,25 @@ pub fn parse_scalar(s: &str) -> Result<f64, String> {
     if value.is_finite() { Ok(value) } else { Err(format!("`{s}` is not finite")) }
 }
 
-/// Parse a comma-separated vector of [`parse_scalar`] numbers.
+/// Parse a comma-separated vector of [`parse_scalar`] numbers. An empty entry (`0,,0`, a trailing
+/// comma) is refused, never skipped: skipping would silently shorten the vector.
 pub fn parse_vector(s: &str) -> Result<Vec<f64>, String> {
-    s.split(',').filter(|x| !x.trim().is_empty()).map(parse_scalar).collect()
+    if s.trim().is_empty() {
+        return Err("is empty: give comma-separated numbers, e.g. 0.1,-0.2,0.25pi".into());
+    }
+    let entries: Vec<&str> = s.split(',').collect();
+    let count = entries.len();
+    entries
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            if x.trim().is_empty() {
+                Err(format!("`{s}`: entry {} of {count} is empty (two commas in a row, or a comma at an end)", k + 1))
+            } else {
+                parse_scalar(x).map_err(|e| if count > 1 { format!("entry {} of {count}: {e}", k + 1) } else { e })
+            }
+        })
+        .collect()
 }
 
 /// A number as scenario files write it: `0.25`, `5` or a string such as `"0.5pi"`.
@@ -99,5 +115,15 @@ mod tests {
         assert!(parse_scalar("nan").is_err());
         assert!(parse_scalar("abc").is_err());
         assert!(parse_scalar("1/0").is_err());
+    }
+
+    #[test]
+    fn empty_vector_entries_are_refused_not_skipped() {
+        for bad in ["0,,0", "0,0,", ",0", "", " ", "0, ,1", ","] {
+            let e = parse_vector(bad).unwrap_err();
+            assert!(e.contains("empty"), "{bad:?}: {e}");
+        }
+        assert_eq!(parse_vector("0, 1 ,2").unwrap(), vec![0.0, 1.0, 2.0]);
+        assert!(parse_vector("0,nan").unwrap_err().contains("entry 2 of 2"));
     }
 }

@@ -326,7 +326,7 @@ fn arm7_urdf_agrees_with_pinocchio() {
     let mut side = String::new();
     for j in 0..7 {
         side += &format!(
-            "[joints.joint{}.motor]\nkt = 0.1\nke = 0.1\nresistance = 1.0\ninductance = 0.0\nrotor_inertia = {}\nratio = 1.0\ngear_damping = 0.0\n",
+            "[joints.joint{}.motor]\nkt = 0.1\nke = 0.1\nresistance = 1.0\ninductance = 1e-3\nrotor_inertia = {}\nratio = 1.0\ngear_damping = 0.0\n",
             j + 1,
             0.01 * (j + 1) as f64
         );

@@ -168,7 +168,7 @@ pub(super) fn resolve_points(path: &str, points: &[PointFile], bodies: &[Body]) 
 /// Parse the text of a TOML robot file; `path` labels errors.
 pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let file: RobotFile =
-        toml::from_str(text).map_err(|e| ModelError::Parse { path: path.into(), reason: e.to_string() })?;
+        toml::from_str(text).map_err(|e| ModelError::Parse { path: path.into(), reason: crate::fields::located(text, &e) })?;
     check_motor(path, "motor", &file.motor)?;
     let mut bodies = Vec::new();
     let mut joints = Vec::new();

@@ -274,6 +274,9 @@ fn validate_body(b: &Body) -> Result<(), (String, String)> {
     if !(b.mass.is_finite() && b.mass > 0.0) {
         return Err(("mass".into(), format!("= {} must be positive and finite (kg)", b.mass)));
     }
+    if b.mass > MAX_MASS {
+        return Err(("mass".into(), format!("= {} kg exceeds the bound of {MAX_MASS:e} kg (docs/errors.md, Bounds)", b.mass)));
+    }
     if !b.com.iter().all(|c| c.is_finite()) {
         return Err(("com".into(), format!("= {:?} is not finite", b.com)));
     }
@@ -304,6 +307,9 @@ fn validate_body(b: &Body) -> Result<(), (String, String)> {
     Ok(())
 }
 
+/// Largest link mass accepted (kg): physics gives no bound, a robot link of 1000 t is a typo.
+pub const MAX_MASS: f64 = 1e6;
+
 fn validate_motor(m: &Motor) -> Result<(), (String, String)> {
     let pos = |v: f64, f: &str| {
         if v.is_finite() && v > 0.0 { Ok(()) } else { Err((f.to_string(), format!("= {v} must be positive and finite"))) }
@@ -314,7 +320,14 @@ fn validate_motor(m: &Motor) -> Result<(), (String, String)> {
     pos(m.kt, "kt")?;
     pos(m.ke, "ke")?;
     pos(m.resistance, "resistance")?;
-    nonneg(m.inductance, "inductance")?;
+    // L = 0 would make the motor current algebraic (a quasi-static motor), which the braced
+    // system's current rows (L di/dt = u - R i - K_E k qd) do not model: refuse it by name.
+    if !(m.inductance.is_finite() && m.inductance > 0.0) {
+        return Err((
+            "inductance".into(),
+            format!("= {} must be positive and finite (H): brace integrates the motor current, L di/dt = u - R i - K_E k qd; for a motor whose inductance is negligible give a small positive value (e.g. 1e-4)", m.inductance),
+        ));
+    }
     nonneg(m.rotor_inertia, "rotor_inertia")?;
     pos(m.ratio, "ratio")?;
     nonneg(m.gear_damping, "gear_damping")?;

@@ -164,11 +164,40 @@ fn hand() -> String {
     "hand".into()
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
 pub enum Gains {
     All(f64),
     PerJoint(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for Gains {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Gains;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number (every joint) or an array of one number per joint")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Gains, E> {
+                Ok(Gains::All(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Gains, E> {
+                Ok(Gains::All(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Gains, E> {
+                Ok(Gains::All(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Gains, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<crate::units::Num>()? {
+                    v.push(x.0);
+                }
+                Ok(Gains::PerJoint(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl Gains {
@@ -212,19 +241,32 @@ impl Scenario {
         let label = path.display().to_string();
         let err = |m: String| ScenarioError { path: label.clone(), message: m };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let mut value: toml::Value = toml::from_str(&text).map_err(|e| err(format!("not valid TOML: {e}")))?;
+        let dir = path.parent().unwrap_or(FsPath::new("."));
+        Scenario::from_text(&label, dir, &text, overrides)
+    }
+
+    /// [`Scenario::load`] on the text of a scenario file; `label` names it in errors and relative
+    /// paths are taken from `dir`.
+    pub fn from_text(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        let err = |m: String| ScenarioError { path: label.to_string(), message: m };
+        let mut value: toml::Value = toml::from_str::<toml::Table>(text)
+            .map(toml::Value::Table)
+            .map_err(|e| err(format!("not valid TOML: {}", crate::fields::located(text, &e))))?;
         for (key, v) in overrides {
             set_key(&mut value, key, v).map_err(err)?;
         }
-        let dir = path.parent().unwrap_or(FsPath::new("."));
         inline_waypoints_csv(&mut value, dir).map_err(err)?;
-        let file: ScenarioFile = value.try_into().map_err(|e: toml::de::Error| err(e.to_string().trim().to_string()))?;
-        Scenario::resolve(&label, dir, file)
+        let file: ScenarioFile = value.clone().try_into().map_err(|e: toml::de::Error| err(crate::fields::explain(&value, &e, parse_file)))?;
+        Scenario::resolve(label, dir, file)
     }
 
     /// Check and resolve a parsed file; relative paths are taken from `dir`.
     pub fn resolve(label: &str, dir: &FsPath, file: ScenarioFile) -> Result<Scenario, ScenarioError> {
         let err = |m: String| ScenarioError { path: label.to_string(), message: m };
+        if let Some(name) = &file.name {
+            check_name(name).map_err(err)?;
+        }
+        check_bounds(&file).map_err(err)?;
         if !(file.duration.is_finite() && file.duration > 0.0) {
             return Err(err(format!("duration = {} must be positive (s)", file.duration)));
         }
@@ -250,6 +292,7 @@ impl Scenario {
 
         // Contacts.
         let mut contacts = Vec::new();
+        let mut fields: Vec<String> = Vec::new();
         let specs = file.contact.iter().map(|c| ("contact".to_string(), c)).chain(
             file.extra_contacts.iter().enumerate().map(|(k, c)| (format!("extra_contacts[{k}]"), c)),
         );
@@ -267,6 +310,13 @@ impl Scenario {
             if !(spec.slip_eps.is_finite() && spec.slip_eps >= 0.0) {
                 return Err(err(format!("{field}.slip_eps = {} must be finite and >= 0 (m/s)", spec.slip_eps)));
             }
+            if let Some(k) = contacts.iter().position(|c: &Contact| c.body == p.body && (c.point - p.position).norm() <= 1e-9) {
+                return Err(err(format!(
+                    "{field}.point = \"{}\" braces the same point as {}.point = \"{}\": two contacts on one point give equal constraint rows (a singular system); remove one or set {field}.enabled = false",
+                    spec.point, fields[k], contacts[k].name
+                )));
+            }
+            fields.push(field.clone());
             contacts.push(Contact {
                 name: spec.point.clone(),
                 body: p.body,
@@ -326,7 +376,7 @@ impl Scenario {
 
         // Every enabled contact must start on its surface.
         forward_kinematics(&model, &mut data, &q0);
-        for (c, spec_field) in contacts.iter().zip(["contact"].iter().chain(std::iter::repeat(&"extra_contacts"))) {
+        for (c, spec_field) in contacts.iter().zip(&fields) {
             let r = point_position(&data, c.body, &c.point);
             let gap = c.surface.distance(&r) / c.surface.gradient(&r).norm();
             if gap.abs() > 1e-6 {
@@ -365,7 +415,8 @@ impl Scenario {
     /// The scenario's name (file stem when not given).
     pub fn name(&self) -> String {
         self.file.name.clone().unwrap_or_else(|| {
-            FsPath::new(&self.source).file_stem().and_then(|s| s.to_str()).unwrap_or("scenario").to_string()
+            let stem = FsPath::new(&self.source).file_stem().and_then(|s| s.to_str()).unwrap_or("scenario");
+            if check_name(stem).is_ok() { stem.to_string() } else { "scenario".to_string() }
         })
     }
 
@@ -378,6 +429,106 @@ impl Scenario {
         let f = &self.file;
         crate::control::PdVoltage::new(&self.model, self.kp.clone(), self.kd.clone(), f.controller.reading, f.path.clone(), self.ik.clone())
     }
+}
+
+fn parse_file(v: toml::Value) -> Result<(), toml::de::Error> {
+    v.try_into::<ScenarioFile>().map(|_| ())
+}
+
+/// A scenario name names the output folder (`out/NAME`, `out/sweep-NAME`): one plain folder name.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let plain = name.chars().all(|c| c.is_ascii_alphanumeric() || "._-+".contains(c));
+    if name.is_empty() || name.len() > 100 || !plain || name.starts_with('.') {
+        return Err(format!(
+            "name = {name:?} must be a plain folder name (it names the output folder out/NAME): 1 to 100 letters, digits, `.`, `_`, `-` or `+`, not starting with `.`"
+        ));
+    }
+    Ok(())
+}
+
+/// Bounds on magnitudes that physics leaves open (docs/errors.md, "Bounds"): a value outside them
+/// is a typo or an attack, not a robot.
+pub mod bounds {
+    /// Simulated time (s): 0 < duration <= MAX_DURATION.
+    pub const MAX_DURATION: f64 = 1e5;
+    /// Recorder rate (Hz).
+    pub const MAX_OUTPUT_RATE: f64 = 1e6;
+    /// Friction ratio.
+    pub const MAX_MU: f64 = 10.0;
+    /// Regularisation speed of the paper's friction law (m/s).
+    pub const MAX_SLIP_EPS: f64 = 100.0;
+    /// PD gains (V/rad, V s/rad).
+    pub const MAX_GAIN: f64 = 1e6;
+    /// RK4 step and adaptive largest step (s).
+    pub const MIN_STEP: f64 = 1e-9;
+    pub const MAX_STEP: f64 = 1.0;
+    /// Adaptive tolerances.
+    pub const MIN_TOL: f64 = 1e-14;
+    pub const MAX_TOL: f64 = 1.0;
+    /// Distances: reach_margin, controller.ik_soft_band (m).
+    pub const MAX_MARGIN: f64 = 10.0;
+}
+
+/// A number for a message: plain in [1e-4, 1e6), else in exponent form (`1e-320`, not 320 digits).
+pub fn show(v: f64) -> String {
+    if v == 0.0 || (v.abs() >= 1e-4 && v.abs() < 1e6) || !v.is_finite() { format!("{v}") } else { format!("{v:e}") }
+}
+
+/// The bounds of [`bounds`] on a parsed file; the message names the field, its value and range.
+fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
+    use bounds::*;
+    let within = |field: &str, v: f64, lo: f64, lo_open: bool, hi: f64, unit: &str| -> Result<(), String> {
+        let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+        if ok {
+            Ok(())
+        } else {
+            let open = if lo_open { "(" } else { "[" };
+            let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+            Err(format!("{field} = {} must be in {open}{}, {}]{unit}", show(v), show(lo), show(hi)))
+        }
+    };
+    within("duration", file.duration, 0.0, true, MAX_DURATION, "s")?;
+    within("output_rate", file.output_rate, 0.0, true, MAX_OUTPUT_RATE, "Hz")?;
+    if file.duration * file.output_rate < 1.0 {
+        return Err(format!(
+            "duration = {} s at output_rate = {} Hz records one row (the run's metrics need two): give duration * output_rate >= 1",
+            show(file.duration),
+            show(file.output_rate)
+        ));
+    }
+    match file.integrator {
+        Integrator::Rk4 { step } => within("integrator.step", step, MIN_STEP, false, MAX_STEP, "s")?,
+        Integrator::DormandPrince { rtol, atol, max_step } => {
+            within("integrator.rtol", rtol, MIN_TOL, false, MAX_TOL, "")?;
+            within("integrator.atol", atol, MIN_TOL, false, MAX_TOL, "")?;
+            within("integrator.max_step", max_step, MIN_STEP, false, MAX_STEP, "s")?;
+        }
+    }
+    within("reach_margin", file.reach_margin, 0.0, false, MAX_MARGIN, "m")?;
+    within("controller.ik_soft_band", file.controller.ik_soft_band, 0.0, false, MAX_MARGIN, "m")?;
+    for (name, g) in [("controller.kp", &file.controller.kp), ("controller.kd", &file.controller.kd)] {
+        let v: &[f64] = match g {
+            Gains::All(x) => std::slice::from_ref(x),
+            Gains::PerJoint(v) => v,
+        };
+        for (k, x) in v.iter().enumerate() {
+            let field = if matches!(g, Gains::All(_)) { name.to_string() } else { format!("{name}[{k}]") };
+            within(&field, *x, 0.0, false, MAX_GAIN, "")?;
+        }
+    }
+    let specs = file.contact.iter().map(|c| ("contact".to_string(), c)).chain(file.extra_contacts.iter().enumerate().map(|(k, c)| (format!("extra_contacts[{k}]"), c)));
+    for (field, c) in specs {
+        within(&format!("{field}.mu"), c.mu, 0.0, false, MAX_MU, "")?;
+        within(&format!("{field}.slip_eps"), c.slip_eps, 0.0, false, MAX_SLIP_EPS, "m/s")?;
+    }
+    if let Some(b) = &file.brace {
+        for (f, v) in [("brace.branch", b.branch), ("brace.free_branch", b.free_branch)] {
+            if !(v == 1.0 || v == -1.0) {
+                return Err(format!("{f} = {v} must be 1 or -1 (the sign of the pair's relative angle)"));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Largest IK shortfall over the path at the nominal braced pose, and the fraction of samples
