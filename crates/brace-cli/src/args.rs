@@ -1,6 +1,7 @@
 //! Checked number flags: clap's own `f64` parser takes `nan`, `inf` and any magnitude, so every
 //! numeric flag goes through one of these, which name the accepted range.
 
+use brace::study::scenario::show;
 use brace::units::parse_scalar;
 
 fn in_range(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
@@ -8,7 +9,7 @@ fn in_range(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
     if v >= lo && v <= hi {
         Ok(v)
     } else {
-        Err(format!("{v} is outside [{lo:e}, {hi:e}]"))
+        Err(format!("{} is outside [{}, {}]", show(v), show(lo), show(hi)))
     }
 }
 

@@ -274,7 +274,7 @@ impl Scenario {
             return Err(err(format!("output_rate = {} must be positive (Hz)", file.output_rate)));
         }
         file.integrator.validate().map_err(err)?;
-        file.path.validate().map_err(|e| err(format!("path: {e}")))?;
+        file.path.validate().map_err(|e| err(if e.starts_with("path.") { e } else { format!("path: {e}") }))?;
         if !(file.reach_margin.is_finite() && file.reach_margin >= 0.0) {
             return Err(err(format!("reach_margin = {} must be >= 0 (m)", file.reach_margin)));
         }

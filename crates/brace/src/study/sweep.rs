@@ -50,7 +50,11 @@ pub fn parse_axis(spec: &str) -> Result<Axis, String> {
     } else if vals.contains("..") {
         return Err(format!("`{spec}`: a range needs a point count, e.g. {vals}:11"));
     } else {
-        vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect()
+        let v: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).collect();
+        if let Some(k) = v.iter().position(String::is_empty) {
+            return Err(format!("`{spec}`: value {} of {} is empty (two commas in a row, or a comma at an end)", k + 1, v.len()));
+        }
+        v
     };
     if values.is_empty() {
         return Err(format!("`{spec}`: no values"));
