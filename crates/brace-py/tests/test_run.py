@@ -88,7 +88,7 @@ def test_errors_raise_value_error_and_keep_the_scenario(cli, tmp_path):
     with pytest.raises(ValueError) as e:
         s.set("brace.y", 0.6)
     assert str(e.value) == cli.error("run", SCENARIO, "--no-plots", "--out", tmp_path / "x", "--set", "brace.y=0.6")
-    assert "unknown field `y`" in str(e.value)
+    assert "unknown field `brace.y`: did you mean `brace.x`?" in str(e.value)
     with pytest.raises(ValueError) as e:
         s.set("brace.x", 2.0)  # out of the braced links' reach
     assert str(e.value) == cli.error("run", SCENARIO, "--no-plots", "--out", tmp_path / "x", "--set", "brace.x=2.0")
