@@ -77,6 +77,11 @@ pub fn located(text: &str, e: &toml::de::Error) -> String {
         Some((word, candidates)) => unknown_key_message("", &word, &candidates),
         None => message_at("", msg),
     };
+    located_as(text, e, msg)
+}
+
+/// `msg` prefixed by the line and column of `e` in `text`.
+pub fn located_as(text: &str, e: &toml::de::Error, msg: String) -> String {
     match e.span() {
         Some(span) => {
             let before = &text[..span.start.min(text.len())];
@@ -151,11 +156,11 @@ pub fn explain(doc: &Value, e: &toml::de::Error, parse: fn(Value) -> Result<(), 
     // Resolve the segments, finding which element of an array of tables fails.
     let parts: Vec<&str> = key.split('.').collect();
     let mut segs: Vec<Seg> = Vec::new();
-    for (depth, part) in parts.iter().enumerate() {
+    for part in &parts {
         segs.push(Seg::Key(part.to_string()));
         let mut probe = doc.clone();
         let Some(Value::Array(items)) = get_mut(&mut probe, &segs) else { continue };
-        if depth + 1 == parts.len() || !items.iter().all(Value::is_table) {
+        if !items.iter().all(Value::is_table) {
             continue;
         }
         let items = items.clone();
@@ -164,7 +169,9 @@ pub fn explain(doc: &Value, e: &toml::de::Error, parse: fn(Value) -> Result<(), 
             if let Some(slot) = get_mut(&mut one, &segs) {
                 *slot = Value::Array(vec![item.clone()]);
             }
-            if fails_at(one, &key, parse).is_some() {
+            // The element that fails alone with the same error is the one.
+            let same = parse(one).err().map(|e2| split(&e2.to_string())) == Some((msg.clone(), Some(key.clone())));
+            if same {
                 segs.push(Seg::Index(i));
                 break;
             }

@@ -190,13 +190,13 @@ fn toml_nan_point_is_rejected_naming_point_xyz() {
 #[test]
 fn toml_unknown_key_masss_is_rejected_naming_key() {
     let text = edit(GOOD_TOML, "mass = 0.2", "masss = 0.2");
-    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "unknown field `masss`"]);
+    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "line 27", "unknown field `links[1].masss`: did you mean `links[1].mass`?"]);
 }
 
 #[test]
 fn toml_unknown_motor_key_is_rejected_naming_key() {
     let text = edit(GOOD_TOML, "ratio = 3.0", "gear_ratio = 3.0");
-    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "unknown field `gear_ratio`"]);
+    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "unknown field `motor.gear_ratio`", "`ratio`"]);
 }
 
 #[test]

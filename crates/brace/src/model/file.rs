@@ -165,10 +165,26 @@ pub(super) fn resolve_points(path: &str, points: &[PointFile], bodies: &[Body]) 
         .collect()
 }
 
+/// A parse error with its line and, when the text is valid TOML, the field's full dotted key
+/// (`links[0].mass`) found by re-reading the document as a value.
+fn located(text: &str, e: &toml::de::Error) -> String {
+    fn parse(v: toml::Value) -> Result<(), toml::de::Error> {
+        v.try_into::<RobotFile>().map(|_| ())
+    }
+    let doc = match toml::from_str::<toml::Table>(text) {
+        Ok(t) => toml::Value::Table(t),
+        Err(_) => return crate::fields::located(text, e),
+    };
+    match doc.clone().try_into::<RobotFile>() {
+        Err(e2) => crate::fields::located_as(text, e, crate::fields::explain(&doc, &e2, parse)),
+        Ok(_) => crate::fields::located(text, e),
+    }
+}
+
 /// Parse the text of a TOML robot file; `path` labels errors.
 pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let file: RobotFile =
-        toml::from_str(text).map_err(|e| ModelError::Parse { path: path.into(), reason: crate::fields::located(text, &e) })?;
+        toml::from_str(text).map_err(|e| ModelError::Parse { path: path.into(), reason: located(text, &e) })?;
     check_motor(path, "motor", &file.motor)?;
     let mut bodies = Vec::new();
     let mut joints = Vec::new();
