@@ -335,8 +335,11 @@ fn fuzz_cli_number_and_vector_parsing() {
 fn regressions() {
     assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().contains("empty"));
     assert!(brace::units::parse_vector("0,,0,0,0").is_err());
+    // A range of 10^11 points formed 10^11 strings before the bound.
+    assert!(check_cli(&"0..1:99999999999".to_string()).is_err());
+    assert!(brace::study::sweep::parse_axis("brace.x=0..1:99999999999").unwrap_err().contains("exceed the bound"));
     let base = std::fs::read_to_string(repo().join("scenarios/paper/sec4.1-braced.toml")).unwrap();
-    for (k, v) in [("duration", "1e-320"), ("output_rate", "1e308"), ("output_rate", "0.05"), ("name", "../../x"), ("path.radius", "abc")] {
+    for (k, v) in [("duration", "1e-320"), ("output_rate", "1e308"), ("output_rate", "0.05"), ("name", "../../x"), ("path.radius", "abc"), ("path.period", "1e-300"), ("extra_contacts.5.mu", "1")] {
         assert!(check_scenario(&(base.clone(), vec![(k.into(), v.into())])).is_err(), "{k}={v}");
     }
 }

@@ -467,6 +467,9 @@ pub mod bounds {
     pub const MAX_TOL: f64 = 1.0;
     /// Distances: reach_margin, controller.ik_soft_band (m).
     pub const MAX_MARGIN: f64 = 10.0;
+    /// Period of a periodic path (s): below a millisecond the desired rates overflow the dynamics.
+    pub const MIN_PERIOD: f64 = 1e-3;
+    pub const MAX_PERIOD: f64 = 1e6;
 }
 
 /// A number for a message: plain in [1e-4, 1e6), else in exponent form (`1e-320`, not 320 digits).
@@ -505,6 +508,9 @@ fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
         }
     }
     within("reach_margin", file.reach_margin, 0.0, false, MAX_MARGIN, "m")?;
+    if let Some(period) = crate::study::run::path_period(&file.path) {
+        within("path.period", period, MIN_PERIOD, false, MAX_PERIOD, "s")?;
+    }
     within("controller.ik_soft_band", file.controller.ik_soft_band, 0.0, false, MAX_MARGIN, "m")?;
     for (name, g) in [("controller.kp", &file.controller.kp), ("controller.kd", &file.controller.kd)] {
         let v: &[f64] = match g {
@@ -641,6 +647,12 @@ pub fn set_key(doc: &mut toml::Value, key: &str, value: &str) -> Result<(), Stri
                 if last {
                     t.insert(part.to_string(), parsed);
                     return Ok(());
+                }
+                if !t.contains_key(*part) && parts[depth + 1].parse::<usize>().is_ok() {
+                    let prefix = parts[..=depth].join(".");
+                    return Err(format!(
+                        "`{key}`: the file has no `{prefix}` array to index; set the whole array, e.g. --set '{prefix}=[{{ point = \"elbow\" }}]'"
+                    ));
                 }
                 t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
             }

@@ -17,6 +17,9 @@ pub struct Axis {
     pub numbers: Option<Vec<f64>>,
 }
 
+/// Most points on one `a..b:n` axis (its values are formed as text before anything runs).
+pub const MAX_AXIS_POINTS: usize = 10_000_000;
+
 /// Parse `KEY=VALUES`: `a..b:n` (n points from a to b inclusive), `a,b,c`, or one value.
 pub fn parse_axis(spec: &str) -> Result<Axis, String> {
     let (key, vals) = spec.split_once('=').ok_or_else(|| format!("`{spec}`: write KEY=VALUES, e.g. brace.x=0.45..0.90:46"))?;
@@ -35,6 +38,9 @@ pub fn parse_axis(spec: &str) -> Result<Axis, String> {
         let n: usize = count.trim().parse().map_err(|_| format!("`{spec}`: `{count}` must be the number of points"))?;
         if n == 0 {
             return Err(format!("`{spec}`: an empty range (0 points)"));
+        }
+        if n > MAX_AXIS_POINTS {
+            return Err(format!("`{spec}`: {n} points on one axis exceed the bound of {MAX_AXIS_POINTS}"));
         }
         if n == 1 {
             if a != b {
