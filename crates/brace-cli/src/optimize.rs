@@ -36,8 +36,10 @@ pub struct Args {
     /// Points of the Pareto sweep.
     #[arg(long, default_value_t = 46, value_parser = crate::args::pareto_points, allow_hyphen_values = true)]
     pareto_points: usize,
+    /// Output directory (default out/optimize-NAME; with --json, no files unless --out is given).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Print optimize.json on stdout; writes no files without --out.
     #[arg(long)]
     json: bool,
 }
@@ -52,14 +54,18 @@ pub fn run(a: Args) -> Result<()> {
     check_box(&a.scenario, &base, &vars).map_err(anyhow::Error::msg)?;
     let name = Scenario::load(&a.scenario, &base)?.name();
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("optimize-{name}")));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    // `--json` alone is a query, as for `brace run`: it prints and writes nothing.
+    let write = a.out.is_some() || !a.json;
+    if write {
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     eprintln!("optimizing {} of {name} over {}", objective.name(), vars.iter().map(|v| format!("{} in [{}, {}]", v.key, v.lo, v.hi)).collect::<Vec<_>>().join(", "));
     let opt = optimize_scenario(&a.scenario, &base, &vars, &objective, a.grid, a.tol).map_err(anyhow::Error::msg)?;
 
     let mut json = optimum_json(&vars, &opt);
 
     // The objective around the optimum: every evaluation, sorted along the first variable.
-    if vars.len() == 1 {
+    if write && vars.len() == 1 {
         let mut pts: Vec<(f64, f64)> = opt.trace.iter().map(|(p, v)| (p[0], *v)).collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         pts.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12);
@@ -91,10 +97,14 @@ pub fn run(a: Args) -> Result<()> {
                 }
             }
         }
-        xy_chart_free(&dir, &name, &v.key, &err, &eta, &fr, &fe, &markers)?;
+        if write {
+            xy_chart_free(&dir, &name, &v.key, &err, &eta, &fr, &fe, &markers)?;
+        }
         pareto.add_to_json(&mut json);
     }
-    write_atomic(&dir.join("optimize.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    if write {
+        write_atomic(&dir.join("optimize.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    }
     if a.json {
         crate::print_stdout(&serde_json::to_string_pretty(&json)?)?;
     } else {

@@ -77,3 +77,13 @@ fn a_second_run_into_a_folder_replaces_the_first_runs_files_only() {
     assert!(base.join("victim.txt").exists(), "nothing outside the folder is removed");
     assert_eq!(std::fs::read_to_string(dir.join(".brace-run")).unwrap(), "summary.json\ntimeseries.csv\n");
 }
+
+#[test]
+fn optimize_json_without_out_writes_no_file() {
+    let cwd = scratch("optimize-json");
+    let s = repo().join("scenarios/paper/sec4.3-middle-r0.25.toml").display().to_string();
+    let out = brace(&cwd, &["optimize", &s, "--vary", "brace.x=0.55..0.65", "--grid", "3", "--tol", "0.1", "--with", "duration=0.5", "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["optimum"]["brace.x"].as_f64().is_some());
+    assert!(listing(&cwd).is_empty(), "wrote {:?}", listing(&cwd));
+}
