@@ -17,6 +17,9 @@ pub struct Axis {
     pub numbers: Option<Vec<f64>>,
 }
 
+/// Most points on one `a..b:n` axis (its values are formed as text before anything runs).
+pub const MAX_AXIS_POINTS: usize = 10_000_000;
+
 /// Parse `KEY=VALUES`: `a..b:n` (n points from a to b inclusive), `a,b,c`, or one value.
 pub fn parse_axis(spec: &str) -> Result<Axis, String> {
     let (key, vals) = spec.split_once('=').ok_or_else(|| format!("`{spec}`: write KEY=VALUES, e.g. brace.x=0.45..0.90:46"))?;
@@ -36,6 +39,9 @@ pub fn parse_axis(spec: &str) -> Result<Axis, String> {
         if n == 0 {
             return Err(format!("`{spec}`: an empty range (0 points)"));
         }
+        if n > MAX_AXIS_POINTS {
+            return Err(format!("`{spec}`: {n} points on one axis exceed the bound of {MAX_AXIS_POINTS}"));
+        }
         if n == 1 {
             if a != b {
                 return Err(format!("`{spec}`: one point cannot span {a}..{b}; give at least 2 points"));
@@ -50,7 +56,11 @@ pub fn parse_axis(spec: &str) -> Result<Axis, String> {
     } else if vals.contains("..") {
         return Err(format!("`{spec}`: a range needs a point count, e.g. {vals}:11"));
     } else {
-        vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect()
+        let v: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).collect();
+        if let Some(k) = v.iter().position(String::is_empty) {
+            return Err(format!("`{spec}`: value {} of {} is empty (two commas in a row, or a comma at an end)", k + 1, v.len()));
+        }
+        v
     };
     if values.is_empty() {
         return Err(format!("`{spec}`: no values"));
