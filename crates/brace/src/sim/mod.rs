@@ -515,7 +515,7 @@ pub fn simulate<C: Controller>(
 }
 
 /// Largest duration of one run (s): past it, time stamps lose the resolution of short steps.
-pub const MAX_DURATION: f64 = 1e6;
+pub const MAX_DURATION: f64 = 1e5;
 
 /// Most values (rows times columns) the recorder holds: 2^27 values, 1 GiB of f64.
 pub const MAX_RECORDED_VALUES: f64 = 134_217_728.0;

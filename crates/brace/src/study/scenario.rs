@@ -449,8 +449,8 @@ pub fn check_name(name: &str) -> Result<(), String> {
 /// Bounds on magnitudes that physics leaves open (docs/errors.md, "Bounds"): a value outside them
 /// is a typo or an attack, not a robot.
 pub mod bounds {
-    /// Simulated time (s): 0 < duration <= MAX_DURATION.
-    pub const MAX_DURATION: f64 = 1e5;
+    /// Simulated time (s): 0 < duration <= MAX_DURATION (the simulator's own bound).
+    pub const MAX_DURATION: f64 = crate::sim::MAX_DURATION;
     /// Recorder rate (Hz).
     pub const MAX_OUTPUT_RATE: f64 = 1e6;
     /// Friction ratio.
@@ -501,7 +501,10 @@ fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
     }
     match file.integrator {
         Integrator::Rk4 { step } => within("integrator.step", step, MIN_STEP, false, MAX_STEP, "s")?,
-        Integrator::DormandPrince { rtol, atol, max_step } => {
+        Integrator::DormandPrince { rtol, atol, max_step, max_steps } => {
+            if max_steps == 0 {
+                return Err("integrator.max_steps = 0 must be at least 1 (the budget of attempted adaptive steps)".to_string());
+            }
             within("integrator.rtol", rtol, MIN_TOL, false, MAX_TOL, "")?;
             within("integrator.atol", atol, MIN_TOL, false, MAX_TOL, "")?;
             within("integrator.max_step", max_step, MIN_STEP, false, MAX_STEP, "s")?;
