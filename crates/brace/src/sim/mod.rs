@@ -545,9 +545,9 @@ fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
     let values = (last + 1.0) * columns as f64;
     if values > MAX_RECORDED_VALUES {
         return Err(SimError::Options(format!(
-            "output_rate = {rate} Hz over duration = {d} s records {:.0} rows of {columns} columns = {values:.3e} values, above the recorder's bound of {MAX_RECORDED_VALUES:.3e} (1 GiB); lower output_rate to at most {:.3e} Hz or shorten duration",
+            "output_rate = {rate} Hz over duration = {d} s records {:.0} rows of {columns} columns = {values:.3e} values, above the recorder's bound of {MAX_RECORDED_VALUES:.3e} (1 GiB); lower output_rate to at most {} Hz or shorten duration",
             last + 1.0,
-            (MAX_RECORDED_VALUES / columns as f64 - 1.0) / d
+            short((MAX_RECORDED_VALUES / columns as f64 - 1.0) / d)
         )));
     }
     if let Integrator::Rk4 { step } = opts.integrator {
@@ -560,6 +560,11 @@ fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
         }
     }
     Ok(last as usize)
+}
+
+/// A number for a message, four significant digits, without an exponent where it reads plainly.
+fn short(x: f64) -> String {
+    if (1e-3..1e6).contains(&x.abs()) { format!("{}", (x * 1e4).floor() / 1e4) } else { format!("{x:.3e}") }
 }
 
 /// The shortest time scale of the dynamics (s): the motors' electrical time constants L/R
