@@ -110,3 +110,96 @@ fn a_2d_slip_that_decays_to_rest_sticks_at_the_instant_solved_by_hand() {
     }
     assert!(sliding_rows > 10);
 }
+
+fn coulomb_block(mu: f64) -> [Contact; 1] {
+    [Contact { name: "block".into(), body: 2, point: Vec3::zeros(), surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu, slip_eps: 1e-3 }]
+}
+
+fn tight(duration: f64) -> SimOptions {
+    SimOptions {
+        integrator: Integrator::DormandPrince { rtol: 1e-11, atol: 1e-13, max_step: 0.01, max_steps: 200_000 },
+        duration,
+        output_rate: 100.0,
+        projection: false,
+        dynamics: ConstrainedOptions { baumgarte: 0.0, ..Default::default() },
+    }
+}
+
+#[test]
+fn a_diagonal_push_sticks_below_mu_f_n_and_slips_along_the_push_above_it() {
+    // With a negligible x carriage the block's effective mass is the same along x and z, so the
+    // slide is along the push. Push F = rate t (cos a, sin a): stick while |F| <= mu m2 g, slip
+    // from t* = mu m2 g / rate along (cos a, sin a), and then M r'' = (rate t - mu m2 g) e, so
+    // r(T) = rate (T - t*)^3 / (6 M) e with M = mz + m2.
+    let (m1, mz, m2, mu, g, rate, a) = (1e-9, 0.5, 2.0, 0.4, 9.81, 3.0, 0.6f64);
+    let model = cross_slide(m1, mz, m2);
+    let contacts = coulomb_block(mu);
+    let o = tight(5.0);
+    let push = move |t: f64, _: &DVector<f64>, _: &DVector<f64>, u: &mut DVector<f64>| {
+        u[0] = rate * t * a.cos();
+        u[1] = rate * t * a.sin();
+        u[2] = 0.0;
+    };
+    let mut sys = System::new(&model, &contacts, o.dynamics, brace::control::InputFn(push), None);
+    let mut rec = Recorder::new();
+    let zero = DVector::zeros(3);
+    let (y, stats) = simulate(&mut sys, &o, &zero, &zero, &zero, &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    let t_star = mu * m2 * g / rate;
+    let slip = stats.events.iter().find(|e| e.to == "slip").unwrap_or_else(|| panic!("never slips: {:?}", stats.events));
+    assert_eq!(slip.from, "stick");
+    assert!((slip.t - t_star).abs() < 1e-9, "slips at {} s, by hand {t_star} s", slip.t);
+    let dist = rate * (5.0 - t_star).powi(3) / (6.0 * (m1 + mz + m2));
+    let (x, z) = (dist * a.cos(), dist * a.sin());
+    assert!((y[0] - x).abs() < 1e-6 * dist && (y[1] - z).abs() < 1e-6 * dist, "at ({}, {}), by hand ({x}, {z})", y[0], y[1]);
+    // Sticking, friction balances the push in both tangent directions.
+    let t = rec.column("t").unwrap();
+    let (ftx, ftz) = (rec.column("block_ft_x").unwrap(), rec.column("block_ft_z").unwrap());
+    for k in 0..t.len() {
+        if t[k] < t_star - 1e-6 {
+            assert!((ftx[k] + rate * t[k] * a.cos()).abs() < 1e-8 && (ftz[k] + rate * t[k] * a.sin()).abs() < 1e-8, "t = {}", t[k]);
+        } else if t[k] > t_star + 1e-3 {
+            let ft = (ftx[k].powi(2) + ftz[k].powi(2)).sqrt();
+            assert!((ft - mu * m2 * g).abs() < 1e-8 && (ftz[k] / ftx[k] - a.tan()).abs() < 1e-6, "t = {}: f_t ({}, {})", t[k], ftx[k], ftz[k]);
+        }
+    }
+}
+
+#[test]
+fn a_slipping_point_whose_push_turns_keeps_the_cone_edge_against_its_velocity() {
+    // A push of constant size above mu m2 g turning at w: the block slides on a curve with
+    // anisotropic effective masses; at every recorded time |f_t| = mu f_n with f_t opposite the
+    // sliding velocity, and the pushes' work is the kinetic energy plus the friction loss.
+    let (m1, mz, m2, mu, g, f0, w) = (1.0, 0.5, 2.0, 0.3, 9.81, 12.0, 2.0);
+    let model = cross_slide(m1, mz, m2);
+    let contacts = coulomb_block(mu);
+    let o = tight(3.0);
+    let push = move |t: f64, _: &DVector<f64>, _: &DVector<f64>, u: &mut DVector<f64>| {
+        u[0] = f0 * (w * t).cos();
+        u[1] = f0 * (w * t).sin();
+        u[2] = 0.0;
+    };
+    let mut sys = System::new(&model, &contacts, o.dynamics, brace::control::InputFn(push), None);
+    let mut rec = Recorder::new();
+    let zero = DVector::zeros(3);
+    let (y, stats) = simulate(&mut sys, &o, &zero, &zero, &zero, &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    assert!(stats.events.iter().all(|e| e.to != "stick" || e.t < 1e-9), "keeps slipping: {:?}", stats.events);
+    let t = rec.column("t").unwrap();
+    let (fnc, ftx, ftz) = (rec.column("block_fn").unwrap(), rec.column("block_ft_x").unwrap(), rec.column("block_ft_z").unwrap());
+    let (vx, vz) = (rec.column("qd1").unwrap(), rec.column("qd2").unwrap());
+    let mut turned = 0.0f64;
+    for k in 1..t.len() {
+        let ft = Vec3::new(ftx[k], 0.0, ftz[k]);
+        let v = Vec3::new(vx[k], 0.0, vz[k]);
+        assert!((fnc[k] - m2 * g).abs() < 1e-8);
+        assert!((ft.norm() - mu * fnc[k]).abs() < 1e-9 * fnc[k], "t = {}: |f_t| {}", t[k], ft.norm());
+        assert!((ft.normalize() + v.normalize()).norm() < 1e-9, "t = {}: f_t {ft:?} against v {v:?}", t[k]);
+        turned = turned.max(v.normalize().dot(&Vec3::x()).acos());
+    }
+    assert!(turned > 1.0, "the sliding direction turns ({turned} rad)");
+    let l = sys.layout;
+    let work: f64 = y.rows_range(l.work()).sum();
+    let ke = 0.5 * ((m1 + mz + m2) * y[3] * y[3] + (mz + m2) * y[4] * y[4]);
+    let friction = y[l.friction_work()];
+    assert!(friction < 0.0);
+    assert!((work - ke + friction).abs() < 1e-9 * work, "work {work} = kinetic {ke} + friction loss {}", -friction);
+}
