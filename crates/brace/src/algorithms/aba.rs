@@ -10,9 +10,13 @@ use nalgebra::DVector;
 pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> &'a DVector<f64> {
     super::kinematics::joint_transforms(model, data, q);
     let n = model.nv();
+    let parents = &model.parents[..n];
     for i in 0..n {
         let vj = data.s[i].scale(qd[i]);
-        let v = if i == 0 { vj } else { data.xup[i].apply_motion(&data.v[i - 1]) + vj };
+        let v = match parents[i] {
+            None => vj,
+            Some(p) => data.xup[i].apply_motion(&data.v[p]) + vj,
+        };
         data.c[i] = v.cross_motion(&vj);
         data.v[i] = v;
         let inertia = &model.bodies[i].inertia;
@@ -26,19 +30,22 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector
         data.u_vec[i] = u_vec;
         data.d[i] = d;
         data.u[i] = u;
-        if i > 0 {
+        if let Some(p) = parents[i] {
             let dinv = 1.0 / d;
             let mut ia = data.ia[i];
             ia.sub_outer(&u_vec, dinv);
             let pa = data.pa[i] + ia.mul_motion(&data.c[i]) + u_vec.scale(u * dinv);
             let xup = data.xup[i];
-            data.ia[i - 1] += ia.inv_transform(&xup);
-            data.pa[i - 1] += xup.inv_apply_force(&pa);
+            data.ia[p] += ia.inv_transform(&xup);
+            data.pa[p] += xup.inv_apply_force(&pa);
         }
     }
     let a0 = Motion::new(Default::default(), -model.gravity);
     for i in 0..n {
-        let a_parent = if i == 0 { a0 } else { data.a[i - 1] };
+        let a_parent = match parents[i] {
+            None => a0,
+            Some(p) => data.a[p],
+        };
         let a = data.xup[i].apply_motion(&a_parent) + data.c[i];
         let qdd = (data.u[i] - data.u_vec[i].dot_motion(&a)) / data.d[i];
         data.qdd[i] = qdd;

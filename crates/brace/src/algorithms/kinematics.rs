@@ -25,12 +25,14 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     joint_transforms(model, data, q);
     let n = model.nv();
     let (xup, o_rot, o_pos) = (&data.xup[..n], &mut data.o_rot[..n], &mut data.o_pos[..n]);
-    let (mut rot, mut pos) = (Mat3::identity(), Vec3::zeros());
+    let parents = &model.parents[..n];
     for i in 0..n {
-        pos += rot * xup[i].r;
-        rot = xup[i].world_rotation(&rot);
-        o_rot[i] = rot;
-        o_pos[i] = pos;
+        let (rot, pos) = match parents[i] {
+            Some(p) => (o_rot[p], o_pos[p]),
+            None => (Mat3::identity(), Vec3::zeros()),
+        };
+        o_pos[i] = pos + rot * xup[i].r;
+        o_rot[i] = xup[i].world_rotation(&rot);
     }
 }
 
@@ -52,15 +54,18 @@ pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
     let (xup, s) = (&data.xup[..n], &data.s[..n]);
     let (vel, c, a_bias) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
     let qd = &qd.as_slice()[..n];
-    let (mut v, mut a) = (Motion::ZERO, Motion::ZERO);
+    let parents = &model.parents[..n];
     for i in 0..n {
         let vj = s[i].scale(qd[i]);
-        v = xup[i].apply_motion(&v) + vj;
+        let (vp, ap) = match parents[i] {
+            Some(p) => (vel[p], a_bias[p]),
+            None => (Motion::ZERO, Motion::ZERO),
+        };
+        let v = xup[i].apply_motion(&vp) + vj;
         let ci = v.cross_motion(&vj);
-        a = xup[i].apply_motion(&a) + ci;
+        a_bias[i] = xup[i].apply_motion(&ap) + ci;
         vel[i] = v;
         c[i] = ci;
-        a_bias[i] = a;
     }
 }
 
@@ -87,8 +92,8 @@ pub fn point_bias_acceleration(data: &Data, body: usize, p: &Vec3) -> Vec3 {
     data.o_rot[body] * (a.v + a.w.cross(p) + v.w.cross(&vp))
 }
 
-/// World-frame linear Jacobian `dr/dq` of a body point into `data.jac` (3 x n; zero beyond
-/// `body`). Needs [`forward_kinematics`].
+/// World-frame linear Jacobian `dr/dq` of a body point into `data.jac` (3 x n; zero in the
+/// columns of joints that do not support `body`). Needs [`forward_kinematics`].
 pub fn point_jacobian(model: &Model, data: &mut Data, body: usize, p: &Vec3) {
     let mut jac = std::mem::replace(&mut data.jac, Matrix3xX::zeros(0));
     point_jacobian_into(model, data, body, p, &mut jac);
@@ -99,7 +104,9 @@ pub fn point_jacobian(model: &Model, data: &mut Data, body: usize, p: &Vec3) {
 pub fn point_jacobian_into(model: &Model, data: &Data, body: usize, p: &Vec3, out: &mut Matrix3xX<f64>) {
     let x = point_position(data, body, p);
     out.fill(0.0);
-    for j in 0..=body {
+    let mut next = Some(body);
+    while let Some(j) = next {
+        next = model.parents[j];
         let axis = data.o_rot[j] * model.joints[j].axis;
         let col = match model.joints[j].kind {
             crate::model::JointKind::Revolute => axis.cross(&(x - data.o_pos[j])),

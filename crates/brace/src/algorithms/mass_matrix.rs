@@ -86,16 +86,25 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
             crate::model::JointKind::Prismatic => Motion::new(Default::default(), a),
         };
     }
+    let parents = &model.parents[..n];
     for i in (1..n).rev() {
-        let c = ic[i];
-        ic[i - 1] = ic[i - 1] + c;
+        if let Some(p) = parents[i] {
+            let c = ic[i];
+            ic[p] = ic[p] + c;
+        }
+    }
+    if !data.chain {
+        // Branch sparsity: M_ij = 0 unless one body supports the other; only those are written.
+        mass.fill(0.0);
     }
     for i in 0..n {
         let f = ic[i].mul_motion(&sw[i]);
-        for j in 0..=i {
+        let mut next = Some(i);
+        while let Some(j) = next {
             let mij = sw[j].dot(&f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
+            next = parents[j];
         }
     }
 }
@@ -108,19 +117,28 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
     for i in 0..n {
         ic[i] = model.bodies[i].inertia;
     }
+    let parents = &model.parents[..n];
     for i in (1..n).rev() {
-        let up = xup[i].inv_apply_inertia(&ic[i]);
-        ic[i - 1] = ic[i - 1] + up;
+        if let Some(p) = parents[i] {
+            let up = xup[i].inv_apply_inertia(&ic[i]);
+            ic[p] = ic[p] + up;
+        }
+    }
+    if !data.chain {
+        // Branch sparsity: M_ij = 0 unless one body supports the other; only those are written.
+        mass.fill(0.0);
     }
     let single = &data.s_single[..n];
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
         mass[i * ld + i] = single_dot(&s[i], single[i], &f);
-        for j in (0..i).rev() {
-            f = xup[j + 1].inv_apply_force(&f);
+        let mut k = i;
+        while let Some(j) = parents[k] {
+            f = xup[k].inv_apply_force(&f);
             let mij = single_dot(&s[j], single[j], &f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
+            k = j;
         }
     }
 }

@@ -116,12 +116,15 @@ pub(crate) struct PlanarData {
     a: Vec<PMotion>,
     /// Body forces, then the forces transmitted by the joints (RNEA).
     force: Vec<PForce>,
+    /// Composite inertias (CRBA).
+    composite: Vec<PInertia>,
 }
 
 impl PlanarData {
     pub(crate) fn new(n: usize) -> PlanarData {
         let m = vec![PMotion::default(); n];
-        PlanarData { s: m.clone(), inertia: vec![PInertia::default(); n], v: m.clone(), a: m, force: vec![PForce::default(); n] }
+        let inertia = vec![PInertia::default(); n];
+        PlanarData { s: m.clone(), inertia: inertia.clone(), v: m.clone(), a: m, force: vec![PForce::default(); n], composite: inertia }
     }
 }
 
@@ -130,9 +133,12 @@ impl PlanarData {
 /// composed by two products per joint.
 #[inline(always)]
 pub(crate) fn forward_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
-    let (mut c, mut s) = (1.0, 0.0);
-    let mut p = Vec3::zeros();
     for i in 0..n {
+        // The parent's turn (c, s) = the first column of its rotation, and its origin.
+        let (mut c, mut s, mut p) = match model.parents[i] {
+            Some(k) => (data.o_rot[k][(0, 0)], data.o_rot[k][(1, 0)], data.o_pos[k]),
+            None => (1.0, 0.0, Vec3::zeros()),
+        };
         let joint = &model.joints[i];
         let (r, e) = (&joint.placement.r, &joint.placement.e);
         p += Vec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z);
@@ -195,13 +201,16 @@ pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
 /// of [`poses`]: `v_i = v_(i-1) + S_i qd_i`, `a_i = a_(i-1) + v_i x S_i qd_i (+ S_i qdd_i)`
 /// (the world subspace changes at `v x S`).
 #[inline(always)]
-fn velocities(n: usize, pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
-    let (mut v, mut a) = (PMotion::default(), PMotion::default());
+fn velocities(n: usize, parents: &[Option<usize>], pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
     for i in 0..n {
+        let (v, a) = match parents[i] {
+            Some(p) => (pd.v[p], pd.a[p]),
+            None => (PMotion::default(), PMotion::default()),
+        };
         let s = &pd.s[i];
         let vj = PMotion { w: s.w * qd[i], vx: s.vx * qd[i], vy: s.vy * qd[i] };
-        v = v.add_scaled(&vj, 1.0);
-        a = a.add_scaled(&v.cross(&vj), 1.0);
+        let v = v.add_scaled(&vj, 1.0);
+        let mut a = a.add_scaled(&v.cross(&vj), 1.0);
         if let Some(qdd) = qdd {
             a = a.add_scaled(s, qdd[i]);
         }
@@ -216,7 +225,7 @@ fn velocities(n: usize, pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
 #[inline(always)]
 pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
     poses(n, model, data, q);
-    velocities(n, &mut data.planar_data, qd, None);
+    velocities(n, &model.parents, &mut data.planar_data, qd, None);
     let o = data.o_pos[0];
     let pd = &data.planar_data;
     for i in 0..n {
@@ -236,19 +245,29 @@ pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f
 
 /// `M(q)` of the links into `data.mass`, over the subspaces and inertias of [`poses`].
 #[inline(always)]
-pub(crate) fn crba(n: usize, _model: &Model, data: &mut Data) {
+pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
-    let pd = &data.planar_data;
-    let s = &pd.s[..n];
-    // Column i: the composite inertia of bodies i.. times S_i, dotted with S_j for j <= i.
-    let mut composite = PInertia::default();
+    let pd = &mut data.planar_data;
+    let parents = &model.parents[..n];
+    if !data.chain {
+        mass.fill(0.0);
+    }
+    // Composite inertias add without transforms (world orientation, one reference point).
+    pd.composite[..n].copy_from_slice(&pd.inertia[..n]);
+    // Column i: the composite inertia of body i's subtree times S_i, dotted with S_j for every
+    // j supporting i (the other entries are zero).
     for i in (0..n).rev() {
-        composite = composite.add(&pd.inertia[i]);
-        let f = composite.mul(&s[i]);
-        for j in 0..=i {
-            let mij = s[j].dot(&f);
+        let composite = pd.composite[i];
+        if let Some(p) = parents[i] {
+            pd.composite[p] = pd.composite[p].add(&composite);
+        }
+        let f = composite.mul(&pd.s[i]);
+        let mut next = Some(i);
+        while let Some(j) = next {
+            let mij = pd.s[j].dot(&f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
+            next = parents[j];
         }
     }
 }
@@ -263,11 +282,12 @@ fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out:
         let a = PMotion { w: pd.a[i].w, vx: pd.a[i].vx - gx, vy: pd.a[i].vy - gy };
         pd.force[i] = inertia.mul(&a).add(&v.cross_force(&inertia.mul(v)));
     }
-    let mut carry = PForce::default();
     for i in (0..n).rev() {
-        let f = pd.force[i].add(&carry);
+        let f = pd.force[i];
         out[i] = pd.s[i].dot(&f);
-        carry = f;
+        if let Some(p) = model.parents[i] {
+            pd.force[p] = pd.force[p].add(&f);
+        }
     }
 }
 
@@ -275,7 +295,7 @@ fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out:
 #[inline(always)]
 pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
     poses(n, model, data, q);
-    velocities(n, &mut data.planar_data, qd, Some(qdd));
+    velocities(n, &model.parents, &mut data.planar_data, qd, Some(qdd));
     forces(n, model, &mut data.planar_data, true, out);
 }
 

@@ -2,7 +2,7 @@
 
 use super::planar::rnea as planar_rnea;
 use crate::model::{Data, Model};
-use crate::spatial::{single_dot, Force, Motion};
+use crate::spatial::{single_dot, Motion};
 use nalgebra::DVector;
 
 /// Where the body velocities of [`rnea_passes`] come from.
@@ -31,16 +31,20 @@ pub(crate) fn rnea_passes(
     out: &mut [f64],
 ) {
     let (xup, s, single) = (&data.xup[..n], &data.s[..n], &data.s_single[..n]);
-    let bodies = &model.bodies[..n];
-    let mut v = Motion::ZERO;
-    let mut a = if with_gravity { Motion::new(Default::default(), -model.gravity) } else { Motion::ZERO };
+    let (bodies, parents) = (&model.bodies[..n], &model.parents[..n]);
+    let a0 = if with_gravity { Motion::new(Default::default(), -model.gravity) } else { Motion::ZERO };
     for i in 0..n {
-        a = xup[i].apply_motion(&a);
+        let (vp, ap) = match parents[i] {
+            Some(p) => (data.v[p], data.a[p]),
+            None => (Motion::ZERO, a0),
+        };
+        let mut a = xup[i].apply_motion(&ap);
+        let mut v = Motion::ZERO;
         match vel {
             Velocities::Zero => {}
             Velocities::Joint(qd) => {
                 let vj = s[i].scale(qd[i]);
-                v = xup[i].apply_motion(&v) + vj;
+                v = xup[i].apply_motion(&vp) + vj;
                 a += v.cross_motion(&vj);
                 data.v[i] = v;
             }
@@ -60,12 +64,13 @@ pub(crate) fn rnea_passes(
         data.a[i] = a;
         data.f[i] = f;
     }
-    let mut carry = Force::ZERO;
     for i in (0..n).rev() {
-        let f = data.f[i] + carry;
-        data.f[i] = f;
+        let f = data.f[i];
         out[i] = single_dot(&s[i], single[i], &f);
-        carry = xup[i].inv_apply_force(&f);
+        if let Some(p) = parents[i] {
+            let up = xup[i].inv_apply_force(&f);
+            data.f[p] += up;
+        }
     }
 }
 

@@ -1,8 +1,9 @@
-//! The robot: a constant [`Model`] of a serial chain of rigid bodies, joints and DC motors, and the
-//! preallocated [`Data`] that every algorithm writes into.
+//! The robot: a constant [`Model`] of a kinematic tree of rigid bodies, joints and DC motors, and
+//! the preallocated [`Data`] that every algorithm writes into.
 //!
-//! Body `i` (0-based) is carried by joint `i`, whose parent is body `i - 1` (body `-1` is the fixed
-//! base). The body frame is the joint frame moved by the joint: at `q_i = 0` it is placed in the
+//! Body `i` (0-based) is carried by joint `i`, whose parent is body `parents[i]` (Featherstone's
+//! `lambda(i)`, always `< i`; `None` is the fixed base). A serial chain is `lambda(i) = i - 1`.
+//! The body frame is the joint frame moved by the joint: at `q_i = 0` it is placed in the
 //! parent's frame by the joint's fixed `placement`.
 
 mod file;
@@ -152,6 +153,8 @@ pub struct Model {
     pub name: String,
     pub bodies: Vec<Body>,
     pub joints: Vec<Joint>,
+    /// Parent body of each body (`lambda(i) < i`; `None`: the fixed base).
+    pub parents: Vec<Option<usize>>,
     /// One entry per joint; `None` for a joint driven by a torque directly.
     pub motors: Vec<Option<Motor>>,
     /// Gravity acceleration in the base frame, m/s^2.
@@ -178,7 +181,7 @@ pub(crate) struct Drive {
 }
 
 impl Model {
-    /// Assemble and validate. `path` only labels error messages.
+    /// Assemble and validate a serial chain (`lambda(i) = i - 1`). `path` only labels error messages.
     pub fn new(
         path: &str,
         name: String,
@@ -188,12 +191,39 @@ impl Model {
         gravity: Vec3,
         points: Vec<Point>,
     ) -> Result<Model, ModelError> {
+        let parents = (0..joints.len()).map(|i| i.checked_sub(1)).collect();
+        Model::new_tree(path, name, bodies, joints, parents, motors, gravity, points)
+    }
+
+    /// Assemble and validate a kinematic tree: `parents[i]` is body `i`'s parent (`< i`), `None`
+    /// the fixed base. `path` only labels error messages.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_tree(
+        path: &str,
+        name: String,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        parents: Vec<Option<usize>>,
+        motors: Vec<Option<Motor>>,
+        gravity: Vec3,
+        points: Vec<Point>,
+    ) -> Result<Model, ModelError> {
         let bad = |field: String, reason: String| ModelError::Invalid { path: path.to_string(), field, reason };
         if joints.is_empty() {
             return Err(bad("joints".into(), "is empty: a robot needs at least one joint".into()));
         }
-        if bodies.len() != joints.len() || motors.len() != joints.len() {
-            return Err(bad("links".into(), "must give one body and one joint per link".into()));
+        if bodies.len() != joints.len() || motors.len() != joints.len() || parents.len() != joints.len() {
+            return Err(bad("links".into(), "must give one body, one joint and one parent per link".into()));
+        }
+        for (i, p) in parents.iter().enumerate() {
+            if let Some(p) = *p
+                && p >= i
+            {
+                return Err(bad(
+                    format!("links[{i}] ({}).parent", bodies[i].name),
+                    format!("= body {p} does not come before body {i}: list every parent before its children"),
+                ));
+            }
         }
         if !gravity.iter().all(|g| g.is_finite()) {
             return Err(bad("gravity".into(), format!("= {gravity:?} is not finite")));
@@ -250,13 +280,33 @@ impl Model {
                 })
             })
             .collect();
-        Ok(Model { name, bodies, joints, motors, gravity, points, jm, damping_total, drives })
+        Ok(Model { name, bodies, joints, parents, motors, gravity, points, jm, damping_total, drives })
     }
 
     /// Number of joints (degrees of freedom).
     #[inline]
     pub fn nv(&self) -> usize {
         self.joints.len()
+    }
+
+    /// Whether the tree is a serial chain (`lambda(i) = i - 1`).
+    pub fn is_chain(&self) -> bool {
+        self.parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1))
+    }
+
+    /// Whether body `j` supports body `i` (is `i` or one of its ancestors).
+    pub fn supports(&self, j: usize, i: usize) -> bool {
+        let mut k = Some(i);
+        while let Some(b) = k {
+            if b == j {
+                return true;
+            }
+            if b < j {
+                return false;
+            }
+            k = self.parents[b];
+        }
+        false
     }
 
     /// Index of a named point.
@@ -340,6 +390,8 @@ fn single_coordinate(s: &Motion) -> Option<(usize, f64)> {
 /// Preallocated workspace of the algorithms. Nothing allocates after [`Data::new`].
 #[derive(Clone, Debug)]
 pub struct Data {
+    /// Whether the model is a serial chain: every entry of `M` is then written, none zeroed.
+    pub(crate) chain: bool,
     /// Whether each joint's placement has no rotation (a fast path of forward kinematics).
     pub placement_is_translation: Vec<bool>,
     /// Whether CRBA works in world coordinates: some joint transform is a general rotation (a
@@ -409,6 +461,7 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let n = model.nv();
         Data {
+            chain: model.is_chain(),
             // From the matrices, not the kinds: the fields are public and could be edited.
             placement_is_translation: model.joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
             crba_in_world: model

@@ -92,6 +92,12 @@ pub fn motor(rotor_inertia: f64, ratio: f64) -> Motor {
 /// the given principal second moments, so it is positive definite and meets the triangle
 /// inequality by construction.
 pub fn build_model(links: &[LinkParams], gravity: Vec3) -> Model {
+    let parents = (0..links.len()).map(|i| i.checked_sub(1)).collect();
+    build_tree(links, parents, gravity)
+}
+
+/// A kinematic tree from link parameters and a parent per body (`< i`, `None` the base).
+pub fn build_tree(links: &[LinkParams], parents: Vec<Option<usize>>, gravity: Vec3) -> Model {
     let mut bodies = Vec::new();
     let mut joints = Vec::new();
     let mut motors = Vec::new();
@@ -120,7 +126,53 @@ pub fn build_model(links: &[LinkParams], gravity: Vec3) -> Model {
         });
         motors.push(l.motor.map(|(im, k)| motor(im, k)));
     }
-    Model::new("random", "random".into(), bodies, joints, motors, gravity, vec![]).expect("valid random model")
+    Model::new_tree("random", "random".into(), bodies, joints, parents, motors, gravity, vec![])
+        .expect("valid random model")
+}
+
+/// Random parents for `n` bodies: body `i` hangs from the base or any earlier body, the previous
+/// one more often (so both long branches and bushy trees occur).
+pub fn parents(n: usize) -> impl Strategy<Value = Vec<Option<usize>>> {
+    prop::collection::vec((prop::bool::weighted(0.4), any::<prop::sample::Index>()), n).prop_map(|picks| {
+        picks
+            .iter()
+            .enumerate()
+            .map(|(i, (prev, idx))| {
+                if i == 0 {
+                    None
+                } else if *prev {
+                    Some(i - 1)
+                } else {
+                    // 0..=i: i is the base.
+                    let k = idx.index(i + 1);
+                    if k == i { None } else { Some(k) }
+                }
+            })
+            .collect()
+    })
+}
+
+/// Random kinematic trees of 1 to 30 bodies with a random state (q, qd, qdd, tau).
+pub fn tree_and_state() -> impl Strategy<Value = (Model, DVector<f64>, DVector<f64>, DVector<f64>, DVector<f64>)> {
+    (prop::collection::vec(link_params(), 1..=30), vec3(-10.0, 10.0))
+        .prop_flat_map(|(links, g)| {
+            let n = links.len();
+            (Just(links), parents(n), Just(g))
+        })
+        .prop_flat_map(|(links, parents, g)| {
+            let m = build_tree(&links, parents, Vec3::from(g));
+            let n = m.nv();
+            (
+                Just(m),
+                prop::collection::vec(-3.0f64..3.0, n),
+                prop::collection::vec(-2.0f64..2.0, n),
+                prop::collection::vec(-5.0f64..5.0, n),
+                prop::collection::vec(-5.0f64..5.0, n),
+            )
+                .prop_map(|(m, q, qd, qdd, tau)| {
+                    (m, DVector::from_vec(q), DVector::from_vec(qd), DVector::from_vec(qdd), DVector::from_vec(tau))
+                })
+        })
 }
 
 /// Random chains of 1 to 10 links (beyond the sizes the solvers specialise), the base sometimes
