@@ -338,7 +338,7 @@ fn good_urdf_template_loads() {
 }
 
 #[test]
-fn urdf_link_with_two_child_joints_is_rejected_as_not_a_chain() {
+fn urdf_link_with_two_child_joints_loads_as_a_tree() {
     let branch = r#"  <link name="l3">
     <inertial>
       <mass value="0.1"/>
@@ -353,7 +353,78 @@ fn urdf_link_with_two_child_joints_is_rejected_as_not_a_chain() {
   </joint>
 </robot>"#;
     let text = edit(GOOD_URDF, "</robot>", branch);
-    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l1`", "`j2`", "`j3`", "not a chain"]);
+    let m = parse_urdf(ULABEL, &text, None).unwrap();
+    let names: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["j1", "j2", "j3"]);
+    assert_eq!(m.parents, [None, Some(0), Some(0)]);
+    assert!(!m.is_chain());
+}
+
+const BRANCH_L3: &str = r#"  <link name="l3"/>
+  <joint name="j3" type="revolute">
+    <parent link="l1"/>
+    <child link="l3"/>
+    <axis xyz="0 1 0"/>
+  </joint>
+"#;
+
+#[test]
+fn urdf_two_roots_are_refused_naming_both() {
+    let text = edit(GOOD_URDF, "</robot>", "  <link name=\"other_base\"/>\n</robot>");
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "2 root links", "`base`", "`other_base`", "exactly one"]);
+}
+
+#[test]
+fn urdf_loop_is_refused_naming_the_joint() {
+    // l2 is also made a child of l1 by a second joint: a closed loop base-l1-l2.
+    let looped = r#"  <joint name="jloop" type="revolute">
+    <parent link="base"/>
+    <child link="l2"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+</robot>"#;
+    let text = edit(GOOD_URDF, "</robot>", looped);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `jloop` <child link>", "\"l2\"", "`j2`", "loop"]);
+    // A cycle away from the root: a and b each the other's child.
+    let cycle = r#"  <link name="a"/><link name="b"/>
+  <joint name="ja" type="fixed"><parent link="a"/><child link="b"/></joint>
+  <joint name="jb" type="fixed"><parent link="b"/><child link="a"/></joint>
+</robot>"#;
+    let text = edit(GOOD_URDF, "</robot>", cycle);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "not reached from the root link `base`", "loop", "`a`", "`b`"]);
+}
+
+#[test]
+fn urdf_link_defined_twice_is_refused_naming_it() {
+    let text = edit(GOOD_URDF, "</robot>", "  <link name=\"l2\"/>\n</robot>");
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2`", "defined twice"]);
+    let text = edit(GOOD_URDF, "</robot>", &format!("{}</robot>", BRANCH_L3.replace("j3", "j2")));
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `j2`", "defined twice"]);
+}
+
+#[test]
+fn urdf_joint_naming_a_missing_link_is_refused_naming_joint_element_and_link() {
+    let text = edit(GOOD_URDF, r#"<child link="l2"/>"#, r#"<child link="l9"/>"#);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `j2` <child link>", "\"l9\"", "names no <link>"]);
+    let text = edit(GOOD_URDF, r#"<parent link="l1"/>"#, r#"<parent link="nope"/>"#);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `j2` <parent link>", "\"nope\""]);
+}
+
+#[test]
+fn urdf_mimic_is_refused_naming_the_joint_unless_locked_or_independent() {
+    let mimic = BRANCH_L3.replace("<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 1 0\"/>\n    <mimic joint=\"j2\" multiplier=\"-1\" offset=\"0.1\"/>");
+    let text = edit(GOOD_URDF, "</robot>", &format!("{mimic}</robot>"));
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `j3` <mimic joint>", "\"j2\"", "locked", "independent"]);
+    let locked = parse_sidecar(SLABEL, "locked = { j3 = 0.4 }\n").unwrap();
+    let m = parse_urdf(ULABEL, &text, Some(&locked)).unwrap();
+    assert_eq!(m.nv(), 2);
+    assert_eq!(m.locked, [("j3".to_string(), 0.4)]);
+    let independent = parse_sidecar(SLABEL, "mimic = \"independent\"\n").unwrap();
+    let m = parse_urdf(ULABEL, &text, Some(&independent)).unwrap();
+    assert_eq!(m.nv(), 3);
+    assert_eq!(m.joint_info[2].mimic, Some(("j2".to_string(), -1.0, 0.1)));
+    let bad = parse_sidecar(SLABEL, "locked = { j7 = 0.4 }\n").unwrap();
+    expect_err(parse_urdf(ULABEL, &text, Some(&bad)), &[SLABEL, "locked.j7", "names no joint"]);
 }
 
 #[test]
@@ -377,23 +448,30 @@ fn urdf_negative_mass_is_rejected_naming_link_mass() {
 #[test]
 fn urdf_nan_mass_is_rejected_naming_link_mass() {
     let text = edit(GOOD_URDF, r#"<mass value="0.2"/>"#, r#"<mass value="NaN"/>"#);
-    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial><mass>", "NaN"]);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial><mass value>", "NaN"]);
 }
 
 #[test]
-fn urdf_inertia_not_positive_definite_is_rejected_naming_link_inertia() {
+fn urdf_inertia_not_positive_definite_is_read_as_written_with_a_warning_naming_the_link() {
+    // Real robot files have such inertias (Pinocchio reads them as written): brace loads them and
+    // says which link is unphysical and why.
     let text = edit(GOOD_URDF, r#"ixx="2e-05""#, r#"ixx="-2e-05""#);
-    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial> inertia", "not positive definite"]);
+    let m = parse_urdf(ULABEL, &text, None).unwrap();
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(m.warnings[0].contains("link `l2` <inertial> inertia") && m.warnings[0].contains("not positive definite"), "{:?}", m.warnings);
+    assert!((m.bodies[1].inertia_com[(0, 0)] + 2e-5).abs() < 1e-18);
 }
 
 #[test]
-fn urdf_inertia_breaking_triangle_inequality_is_rejected_naming_link_inertia() {
+fn urdf_inertia_breaking_triangle_inequality_is_read_with_a_warning_naming_the_link() {
     let text = edit(
         GOOD_URDF,
         r#"ixx="1e-05" ixy="0" ixz="0" iyy="0.00625" iyz="0" izz="0.00625""#,
         r#"ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="3""#,
     );
-    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l1` <inertial> inertia", "triangle inequality"]);
+    let m = parse_urdf(ULABEL, &text, None).unwrap();
+    assert!(m.warnings.iter().any(|w| w.contains("link `l1` <inertial> inertia") && w.contains("triangle inequality")), "{:?}", m.warnings);
+    assert!(parse_urdf(ULABEL, GOOD_URDF, None).unwrap().warnings.is_empty());
 }
 
 #[test]
@@ -411,9 +489,15 @@ fn urdf_malformed_xml_is_rejected_naming_file() {
 }
 
 #[test]
-fn urdf_non_numeric_value_is_rejected_naming_file() {
+fn urdf_non_numeric_value_is_rejected_naming_link_element_and_attribute() {
     let text = edit(GOOD_URDF, r#"<mass value="0.2"/>"#, r#"<mass value="heavy"/>"#);
-    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "not a valid URDF"]);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial><mass value>", "`heavy` is not a number"]);
+    let text = edit(GOOD_URDF, r#"<mass value="0.2"/>"#, r#"<mass value="abc"/>"#);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial><mass value>", "\"abc\""]);
+    let text = edit(GOOD_URDF, r#"<origin xyz="0.5 0 0" rpy="0 0 0"/>"#, r#"<origin xyz="0.5 0" rpy="0 0 0"/>"#);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "joint `j2` <origin xyz>", "3 numbers"]);
+    let text = edit(GOOD_URDF, r#"ixx="2e-05""#, r#"ixx="2e-05x""#);
+    expect_err(parse_urdf(ULABEL, &text, None), &[ULABEL, "link `l2` <inertial><inertia ixx>", "2e-05x"]);
 }
 
 #[test]

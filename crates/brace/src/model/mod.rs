@@ -10,7 +10,7 @@ mod file;
 mod urdf;
 
 pub use file::{load_robot, parse_robot_toml};
-pub use urdf::{parse_sidecar, parse_urdf, Sidecar};
+pub use urdf::{parse_sidecar, parse_urdf, MimicPolicy, Sidecar};
 
 use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, RotKind, Transform, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3xX};
@@ -80,6 +80,23 @@ impl Joint {
             JointKind::Prismatic => Transform { e: Mat3::identity(), r: self.axis * q, kind: RotKind::Identity },
         }
     }
+}
+
+/// What a robot file says about a joint beyond its dynamics: its type as written and its URDF
+/// `<limit>`, `<dynamics friction>` and `<mimic>`. brace reports them (`brace robot`); the
+/// dynamics do not use them (docs/robot-file.md).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct JointInfo {
+    /// `revolute`, `continuous` or `prismatic`.
+    pub kind: String,
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    pub velocity: Option<f64>,
+    pub effort: Option<f64>,
+    /// Coulomb friction of `<dynamics friction>` (N m or N); not simulated.
+    pub friction: f64,
+    /// `<mimic joint multiplier offset>` of a joint read as independent.
+    pub mimic: Option<(String, f64, f64)>,
 }
 
 /// A DC motor and its gear, paper Eq (7)-(18).
@@ -155,6 +172,13 @@ pub struct Model {
     pub joints: Vec<Joint>,
     /// Parent body of each body (`lambda(i) < i`; `None`: the fixed base).
     pub parents: Vec<Option<usize>>,
+    /// Per joint, its type as written, limits and friction (not used by the dynamics).
+    pub joint_info: Vec<JointInfo>,
+    /// Joints of the file held fixed at a value and merged into their parent, in name order.
+    pub locked: Vec<(String, f64)>,
+    /// What the file says that no rigid body has (a URDF link's impossible inertia), read as
+    /// written all the same.
+    pub warnings: Vec<String>,
     /// One entry per joint; `None` for a joint driven by a torque directly.
     pub motors: Vec<Option<Motor>>,
     /// Gravity acceleration in the base frame, m/s^2.
@@ -208,6 +232,24 @@ impl Model {
         gravity: Vec3,
         points: Vec<Point>,
     ) -> Result<Model, ModelError> {
+        Model::assemble(path, name, bodies, joints, parents, motors, gravity, points, true)
+    }
+
+    /// [`Model::new_tree`]; with `physical_bodies` false (URDF), a body only needs a finite
+    /// mass >= 0 and a finite inertia, as real robot files have zero-mass links and inertias no
+    /// rigid body has (they are read as written, like Pinocchio does).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(
+        path: &str,
+        name: String,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        parents: Vec<Option<usize>>,
+        motors: Vec<Option<Motor>>,
+        gravity: Vec3,
+        points: Vec<Point>,
+        physical_bodies: bool,
+    ) -> Result<Model, ModelError> {
         let bad = |field: String, reason: String| ModelError::Invalid { path: path.to_string(), field, reason };
         if joints.is_empty() {
             return Err(bad("joints".into(), "is empty: a robot needs at least one joint".into()));
@@ -229,7 +271,8 @@ impl Model {
             return Err(bad("gravity".into(), format!("= {gravity:?} is not finite")));
         }
         for (i, b) in bodies.iter().enumerate() {
-            validate_body(b).map_err(|(f, r)| bad(format!("links[{i}] ({}).{f}", b.name), r))?;
+            let check = if physical_bodies { validate_body(b) } else { validate_body_finite(b) };
+            check.map_err(|(f, r)| bad(format!("links[{i}] ({}).{f}", b.name), r))?;
         }
         for (i, j) in joints.iter().enumerate() {
             let field = |f: &str| format!("joints[{i}] ({}).{f}", j.name);
@@ -280,7 +323,17 @@ impl Model {
                 })
             })
             .collect();
-        Ok(Model { name, bodies, joints, parents, motors, gravity, points, jm, damping_total, drives })
+        let joint_info = joints
+            .iter()
+            .map(|j| JointInfo {
+                kind: match j.kind {
+                    JointKind::Revolute => "revolute".into(),
+                    JointKind::Prismatic => "prismatic".into(),
+                },
+                ..Default::default()
+            })
+            .collect();
+        Ok(Model { name, bodies, joints, parents, joint_info, locked: Vec::new(), warnings: Vec::new(), motors, gravity, points, jm, damping_total, drives })
     }
 
     /// Number of joints (degrees of freedom).
@@ -318,6 +371,27 @@ impl Model {
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
     }
+}
+
+fn validate_body_finite(b: &Body) -> Result<(), (String, String)> {
+    if !(b.mass.is_finite() && b.mass >= 0.0) {
+        return Err(("mass".into(), format!("= {} must be >= 0 and finite (kg)", b.mass)));
+    }
+    if !(b.com.iter().all(|c| c.is_finite()) && b.inertia_com.iter().all(|c| c.is_finite())) {
+        return Err(("inertia".into(), "is not finite".into()));
+    }
+    Ok(())
+}
+
+/// Why an inertia is not one a rigid body can have, if it is not (for warnings on URDF links).
+pub fn unphysical_inertia(b: &Body) -> Option<String> {
+    if b.mass == 0.0 && b.inertia_com == Mat3::zeros() {
+        return None;
+    }
+    if b.mass == 0.0 {
+        return Some("is not zero on a link of zero mass".into());
+    }
+    validate_body(b).err().map(|(f, r)| if f == "inertia" { r } else { format!("{f} {r}") })
 }
 
 fn validate_body(b: &Body) -> Result<(), (String, String)> {
