@@ -10,6 +10,9 @@ pub struct Args {
     /// Robot file (.toml, or .urdf with an optional NAME.sidecar.toml beside it).
     #[arg(long)]
     robot: PathBuf,
+    /// A URDF's sidecar (TOML: motors, points, `locked`, `mimic`), instead of NAME.sidecar.toml beside it.
+    #[arg(long)]
+    sidecar: Option<PathBuf>,
     /// Joint positions, comma-separated (rad or m; `0.25pi` allowed).
     #[arg(long, allow_hyphen_values = true)]
     q: String,
@@ -32,7 +35,7 @@ fn vector(flag: &str, s: &str) -> Result<Vec<f64>> {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let model = brace::model::load_robot(&a.robot)?;
+    let model = brace::model::load_robot_with_sidecar(&a.robot, a.sidecar.as_deref())?;
     let q = vector("q", &a.q)?;
     let qd = a.qd.as_deref().map(|s| vector("qd", s)).transpose()?;
     let qdd = a.qdd.as_deref().map(|s| vector("qdd", s)).transpose()?;
@@ -44,7 +47,7 @@ pub fn run(a: Args) -> Result<()> {
         return crate::print_stdout(&serde_json::to_string(&terms)?);
     }
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:>12.6}")).collect::<Vec<_>>().join(" ");
-    let mut text = format!("robot {} ({} joints)\nmass matrix M(q), links alone [kg m^2]:\n", model.name, model.nv());
+    let mut text = format!("robot {} ({} joints: {})\nmass matrix M(q), links alone [kg m^2]:\n", model.name, model.nv(), terms.joints.join(", "));
     for row in &terms.mass_matrix {
         text += &format!("  {}\n", fmt(row));
     }

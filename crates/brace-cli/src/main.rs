@@ -4,6 +4,7 @@ mod dynamics;
 mod figures;
 mod optimize;
 mod paper;
+mod robot;
 mod run;
 mod sweep;
 mod plot;
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Joint-space dynamics terms of a robot at one state (paper Eq 19).
     Dynamics(dynamics::Args),
+    /// A robot file at a glance: bodies, joints (types, axes, limits), the tree, points, motors.
+    Robot(robot::Args),
     /// Simulate one scenario: timeseries.csv, summary.json and plots.
     Run(run::Args),
     /// The paper study: every experiment, figures, tables and a report (index.html, report.md).
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Dynamics(a) => dynamics::run(a),
+        Command::Robot(a) => robot::run(a),
         Command::Run(a) => run::run_cmd(a),
         Command::Paper(a) => paper::run(a),
         Command::Sweep(a) => sweep::run(a),

@@ -219,9 +219,13 @@ fn compute_terms(model: &Model, a: &[Option<Vec<f64>>; 4]) -> PyResult<DynamicsT
 impl Robot {
     /// Load a robot file: TOML (docs/robot-file.md) or URDF. Raises ValueError when the file
     /// cannot be read or is invalid.
+    /// `sidecar`: a URDF's sidecar read instead of NAME.sidecar.toml beside it.
     #[staticmethod]
-    fn from_file(path: PathBuf) -> PyResult<Robot> {
-        let model = guarded(|| brace::model::load_robot(&path).map_err(|e| Failure::Input(e.to_string())))?;
+    #[pyo3(signature = (path, sidecar=None))]
+    fn from_file(path: PathBuf, sidecar: Option<PathBuf>) -> PyResult<Robot> {
+        let model = guarded(|| {
+            brace::model::load_robot_with_sidecar(&path, sidecar.as_deref()).map_err(|e| Failure::Input(e.to_string()))
+        })?;
         Ok(Robot { model: Arc::new(model), path: path.display().to_string() })
     }
 
@@ -237,7 +241,7 @@ impl Robot {
         self.model.name.clone()
     }
 
-    /// Joint names, in chain order.
+    /// Joint names, in the order of q (depth-first over the tree; locked joints left out).
     #[getter]
     fn joints(&self) -> Vec<String> {
         self.model.joints.iter().map(|j| j.name.clone()).collect()
@@ -260,6 +264,7 @@ impl Robot {
         let args = dynamics_args(q, qd, qdd, tau)?;
         let t = compute_terms(&self.model, &args)?;
         let d = PyDict::new(py);
+        d.set_item("joints", t.joints)?;
         let m = PyArray2::from_vec2(py, &t.mass_matrix).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         d.set_item("mass_matrix", m)?;
         d.set_item("motor_inertia", PyArray1::from_vec(py, t.motor_inertia))?;

@@ -31,10 +31,11 @@ def test_dynamics_equals_the_cli(cli, robot_file, q, qd, qdd, tau):
     got = robot.dynamics(q, qd, qdd=qdd, tau=tau)
     want = cli.json("dynamics", "--robot", path, *flag("q", q), *flag("qd", qd), *flag("qdd", qdd), *flag("tau", tau), "--json")
     assert list(got) == list(want)  # same keys, same order
-    expected = {"mass_matrix", "motor_inertia", "coriolis", "gravity", "damping"}
+    expected = {"joints", "mass_matrix", "motor_inertia", "coriolis", "gravity", "damping"}
     expected |= {"rnea"} if qdd is not None else set()
     expected |= {"qdd"} if tau is not None else set()
     assert set(got) == expected
+    assert got.pop("joints") == want["joints"] == robot.joints
     for key, value in got.items():
         assert isinstance(value, np.ndarray) and value.dtype == np.float64, key
         assert value.shape == ((n, n) if key == "mass_matrix" else (n,)), key

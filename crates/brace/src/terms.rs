@@ -8,6 +8,8 @@ use serde::Serialize;
 /// Paper Eq (19) term by term: `(M + J_m) qdd + h + g + (D + D_m) qd = tau`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct DynamicsTerms {
+    /// The joint names, in the order of every vector and matrix here.
+    pub joints: Vec<String>,
     /// `M(q)` of the links alone, row-major.
     pub mass_matrix: Vec<Vec<f64>>,
     /// Diagonal of `J_m`.
@@ -66,6 +68,7 @@ impl DynamicsTerms {
         let rnea = qdd.map(|a| rnea(model, &mut data, &q, &qd, &a).iter().copied().collect());
         let qdd = tau.map(|t| aba(model, &mut data, &q, &qd, &t).iter().copied().collect());
         Ok(DynamicsTerms {
+            joints: model.joints.iter().map(|j| j.name.clone()).collect(),
             mass_matrix,
             motor_inertia: model.jm.iter().copied().collect(),
             coriolis,

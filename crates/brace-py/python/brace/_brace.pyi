@@ -26,8 +26,9 @@ class Robot:
     """A robot model from a TOML robot file or a URDF (with an optional NAME.sidecar.toml)."""
 
     @staticmethod
-    def from_file(path: _StrPath) -> Robot:
-        """Load a robot file. ValueError when it cannot be read or is invalid."""
+    def from_file(path: _StrPath, sidecar: Optional[_StrPath] = None) -> Robot:
+        """Load a robot file (a URDF's sidecar from `sidecar` if given). ValueError when it
+        cannot be read or is invalid."""
     @property
     def n(self) -> int:
         """Number of joints (degrees of freedom)."""
@@ -36,15 +37,16 @@ class Robot:
         """The robot's name."""
     @property
     def joints(self) -> list[str]:
-        """Joint names, in chain order."""
+        """Joint names, in the order of q (depth-first over the tree, locked joints left out)."""
     def dynamics(
         self,
         q: _Vector,
         qd: Optional[_Vector] = None,
         qdd: Optional[_Vector] = None,
         tau: Optional[_Vector] = None,
-    ) -> dict[str, _FloatArray]:
-        """Joint-space terms at one state, the keys of `brace dynamics --json` (SI units).
+    ) -> dict[str, Any]:
+        """Joint-space terms at one state, the keys of `brace dynamics --json` (SI units):
+        joints (the joint names, a list of str, in the order of every vector), then arrays:
 
         mass_matrix (n x n, links alone), motor_inertia (diagonal of J_m), coriolis h(q, qd),
         gravity g(q), damping (D + D_m) qd; rnea = M qdd + h + g when qdd is given; qdd, the

@@ -9,7 +9,7 @@
 mod file;
 mod urdf;
 
-pub use file::{load_robot, parse_robot_toml};
+pub use file::{load_robot, load_robot_with_sidecar, parse_robot_toml};
 pub use urdf::{parse_sidecar, parse_urdf, MimicPolicy, Sidecar};
 
 use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, RotKind, Transform, Vec3};
