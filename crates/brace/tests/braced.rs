@@ -730,3 +730,71 @@ fn the_controller_gives_the_same_voltages_from_the_dynamics_kinematics() {
         }
     }
 }
+
+/// The unequal arm with a second, two-link arm hanging from link 1 (TOML `parent`), its joints
+/// turning out of the plane: a tree whose elbow is braced on the table.
+fn braced_tree() -> (Model, Vec<Contact>, DVector<f64>) {
+    let side = r#"
+[[links]]
+name = "side1"
+parent = "link1"
+mass = 0.2
+com = [0.15, 0.0, 0.0]
+inertia = [1e-5, 0.0015, 0.0015, 0.0, 0.0, 0.0]
+[links.joint]
+name = "side_joint1"
+type = "revolute"
+axis = [0.0, 1.0, 0.0]
+xyz = [0.25, 0.0, 0.05]
+damping = 0.5
+
+[[links]]
+name = "side2"
+parent = "side1"
+mass = 0.1
+com = [0.1, 0.0, 0.0]
+inertia = [1e-5, 0.0004, 0.0004, 0.0, 0.0, 0.0]
+[links.joint]
+name = "side_joint2"
+type = "revolute"
+axis = [0.0, 0.6, 0.8]
+xyz = [0.3, 0.0, 0.0]
+damping = 0.2
+"#;
+    let text = std::fs::read_to_string(repo_path("scenarios/robots/paper-4link.toml")).unwrap();
+    let text = text.replacen("xyz = [0.5, 0.0, 0.0]\ndamping", "xyz = [0.55, 0.0, 0.0]\ndamping", 1) + side;
+    let model = parse_robot_toml("tree", &text).unwrap();
+    assert_eq!(model.parents, [None, Some(0), Some(1), Some(2), Some(0), Some(4)]);
+    let mut q = DVector::from_vec(vec![0.9, -1.8, 1.9, -1.2, 0.3, -0.4]);
+    let mut data = Data::new(&model);
+    assert!(!data.is_planar());
+    let elbow = model.point("elbow").unwrap().clone();
+    for _ in 0..50 {
+        forward_kinematics(&model, &mut data, &q);
+        let y = point_position(&data, elbow.body, &elbow.position).y - 0.1;
+        point_jacobian(&model, &mut data, elbow.body, &elbow.position);
+        q[1] -= y / data.jac[(1, 1)];
+    }
+    let contact = elbow_contact(&model, ContactLaw::Paper, 0.1, 0.1);
+    (model, vec![contact], q)
+}
+
+#[test]
+fn braced_contact_on_one_branch_of_a_tree_closes_the_energy_balance() {
+    let (model, contacts, q0) = braced_tree();
+    // The side branch does not support the elbow: its Jacobian columns are zero.
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &q0);
+    point_jacobian(&model, &mut data, contacts[0].body, &contacts[0].point);
+    assert!(data.jac.column(4).norm() == 0.0 && data.jac.column(5).norm() == 0.0);
+    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01 };
+    let out = braced_run(&model, &contacts, &q0, dp, 20.0, false);
+    eprintln!(
+        "tree, braced elbow, DOPRI 1e-10: electrical residual {:.3e} J, link residual {:.3e} J of E = {:.4} J, max |C| {:.3e}",
+        out.electrical_residual, out.link_residual, out.electrical, out.max_gap
+    );
+    assert!(out.electrical > 1.0, "a busy motion: E = {}", out.electrical);
+    assert!(out.electrical_residual.abs() < 1e-8 * out.electrical);
+    assert!(out.link_residual.abs() < 1e-8 * out.electrical);
+    assert!(out.max_gap < 1e-9, "max |C| = {:e}", out.max_gap);
+}

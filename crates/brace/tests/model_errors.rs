@@ -85,6 +85,19 @@ const LABEL: &str = "robots/two.toml";
 fn good_toml_template_loads() {
     let m = parse_robot_toml(LABEL, GOOD_TOML).unwrap();
     assert_eq!(m.nv(), 2);
+    assert_eq!(m.parents, [None, Some(0)]);
+}
+
+#[test]
+fn toml_parent_makes_a_tree_and_bad_parents_are_refused_naming_the_link() {
+    let m = parse_robot_toml(LABEL, &edit(GOOD_TOML, "name = \"fore\"\n", "name = \"fore\"\nparent = \"base\"\n")).unwrap();
+    assert_eq!(m.parents, [None, None]);
+    let m = parse_robot_toml(LABEL, &edit(GOOD_TOML, "name = \"fore\"\n", "name = \"fore\"\nparent = \"upper\"\n")).unwrap();
+    assert_eq!(m.parents, [None, Some(0)]);
+    let text = edit(GOOD_TOML, "name = \"fore\"\n", "name = \"fore\"\nparent = \"uper\"\n");
+    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "links[1] (fore).parent", "\"uper\"", "names no link"]);
+    let text = edit(GOOD_TOML, "name = \"upper\"\n", "name = \"upper\"\nparent = \"fore\"\n");
+    expect_err(parse_robot_toml(LABEL, &text), &[LABEL, "links[0] (upper).parent", "\"fore\"", "comes later"]);
 }
 
 // ---------------------------------------------------------------------------------------------

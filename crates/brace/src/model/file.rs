@@ -21,6 +21,8 @@ struct RobotFile {
 #[serde(deny_unknown_fields)]
 struct LinkFile {
     name: String,
+    /// The link this one hangs from (default: the previous link; `"base"` for the fixed base).
+    parent: Option<String>,
     mass: f64,
     com: [f64; 3],
     /// `[ixx, iyy, izz, ixy, ixz, iyz]` about the centre of mass, link frame.
@@ -188,8 +190,26 @@ pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let mut bodies = Vec::new();
     let mut joints = Vec::new();
     let mut motors = Vec::new();
+    let mut parents = Vec::new();
     for (i, l) in file.links.iter().enumerate() {
         let jf = &l.joint;
+        let parent = match l.parent.as_deref() {
+            None => i.checked_sub(1),
+            Some("base") => None,
+            Some(name) => Some(file.links[..i].iter().position(|p| p.name == name).ok_or_else(|| {
+                let later = file.links[i..].iter().any(|p| p.name == name);
+                ModelError::Invalid {
+                    path: path.into(),
+                    field: format!("links[{i}] ({}).parent", l.name),
+                    reason: if later {
+                        format!("= \"{name}\" comes later in the file: list every link after its parent")
+                    } else {
+                        format!("= \"{name}\" names no link of the robot (nor \"base\", the fixed base)")
+                    },
+                }
+            })?),
+        };
+        parents.push(parent);
         let kind = joint_kind(path, &format!("links[{i}].joint.type"), &jf.kind)?;
         let axis = unit_axis(path, &format!("links[{i}].joint.axis"), jf.axis)?;
         let xyz = finite3(path, &format!("links[{i}].joint.xyz"), jf.xyz)?;
@@ -206,5 +226,5 @@ pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let name = file.name.unwrap_or_else(|| {
         Path::new(path).file_stem().and_then(|s| s.to_str()).unwrap_or("robot").to_string()
     });
-    Model::new(path, name, bodies, joints, motors, gravity, points)
+    Model::new_tree(path, name, bodies, joints, parents, motors, gravity, points)
 }
