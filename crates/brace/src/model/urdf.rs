@@ -225,8 +225,8 @@ impl Reader<'_> {
             other => {
                 let why = match other {
                     "floating" | "planar" => {
-                        "brace simulates arms on a fixed base: a floating or planar joint has no motor \
-                         to drive it (fix the base, or remove the joint)"
+                        "brace simulates robots on a fixed base; a floating or planar joint (a free or \
+                         mobile base) is not supported: remove it, and its parent link is the fixed base"
                     }
                     _ => "is not a URDF joint type brace knows: use revolute, continuous, prismatic or fixed",
                 };
