@@ -21,6 +21,8 @@ struct RobotFile {
 #[serde(deny_unknown_fields)]
 struct LinkFile {
     name: String,
+    /// The link this one hangs from (default: the previous link; `"base"` for the fixed base).
+    parent: Option<String>,
     mass: f64,
     com: [f64; 3],
     /// `[ixx, iyy, izz, ixy, ixz, iyz]` about the centre of mass, link frame.
@@ -62,23 +64,38 @@ pub(super) struct PointFile {
 /// Load a robot from a `.toml` robot file or a `.urdf` (with its optional sidecar
 /// `NAME.sidecar.toml` beside it).
 pub fn load_robot(path: &Path) -> Result<Model, ModelError> {
+    load_robot_with_sidecar(path, None)
+}
+
+/// [`load_robot`], with a URDF's sidecar read from `sidecar` instead of beside the URDF (for
+/// robot files in read-only places, such as installed packages).
+pub fn load_robot_with_sidecar(path: &Path, sidecar: Option<&Path>) -> Result<Model, ModelError> {
     let label = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| ModelError::Io { path: label.clone(), reason: e.to_string() })?;
     match path.extension().and_then(|e| e.to_str()) {
         Some("urdf") | Some("xml") => {
-            let sidecar_path = path.with_extension("sidecar.toml");
-            let sidecar = if sidecar_path.exists() {
-                let s = std::fs::read_to_string(&sidecar_path).map_err(|e| ModelError::Io {
-                    path: sidecar_path.display().to_string(),
-                    reason: e.to_string(),
-                })?;
-                Some(super::urdf::parse_sidecar(&sidecar_path.display().to_string(), &s)?)
-            } else {
-                None
+            let beside = path.with_extension("sidecar.toml");
+            let sidecar_path = match sidecar {
+                Some(p) => Some(p.to_path_buf()),
+                None => beside.exists().then_some(beside),
+            };
+            let sidecar = match sidecar_path {
+                Some(sidecar_path) => {
+                    let s = std::fs::read_to_string(&sidecar_path).map_err(|e| ModelError::Io {
+                        path: sidecar_path.display().to_string(),
+                        reason: e.to_string(),
+                    })?;
+                    Some(super::urdf::parse_sidecar(&sidecar_path.display().to_string(), &s)?)
+                }
+                None => None,
             };
             super::urdf::parse_urdf(&label, &text, sidecar.as_ref())
         }
+        Some("toml") if sidecar.is_some() => Err(ModelError::Parse {
+            path: label,
+            reason: "a sidecar completes a URDF; a TOML robot file says everything itself".into(),
+        }),
         Some("toml") => parse_robot_toml(&label, &text),
         _ => Err(ModelError::Parse {
             path: label,
@@ -189,8 +206,26 @@ pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let mut bodies = Vec::new();
     let mut joints = Vec::new();
     let mut motors = Vec::new();
+    let mut parents = Vec::new();
     for (i, l) in file.links.iter().enumerate() {
         let jf = &l.joint;
+        let parent = match l.parent.as_deref() {
+            None => i.checked_sub(1),
+            Some("base") => None,
+            Some(name) => Some(file.links[..i].iter().position(|p| p.name == name).ok_or_else(|| {
+                let later = file.links[i..].iter().any(|p| p.name == name);
+                ModelError::Invalid {
+                    path: path.into(),
+                    field: format!("links[{i}] ({}).parent", l.name),
+                    reason: if later {
+                        format!("= \"{name}\" comes later in the file: list every link after its parent")
+                    } else {
+                        format!("= \"{name}\" names no link of the robot (nor \"base\", the fixed base)")
+                    },
+                }
+            })?),
+        };
+        parents.push(parent);
         let kind = joint_kind(path, &format!("links[{i}].joint.type"), &jf.kind)?;
         let axis = unit_axis(path, &format!("links[{i}].joint.axis"), jf.axis)?;
         let xyz = finite3(path, &format!("links[{i}].joint.xyz"), jf.xyz)?;
@@ -207,5 +242,5 @@ pub fn parse_robot_toml(path: &str, text: &str) -> Result<Model, ModelError> {
     let name = file.name.unwrap_or_else(|| {
         Path::new(path).file_stem().and_then(|s| s.to_str()).unwrap_or("robot").to_string()
     });
-    Model::new(path, name, bodies, joints, motors, gravity, points)
+    Model::new_tree(path, name, bodies, joints, parents, motors, gravity, points)
 }

@@ -1,15 +1,16 @@
-//! The robot: a constant [`Model`] of a serial chain of rigid bodies, joints and DC motors, and the
-//! preallocated [`Data`] that every algorithm writes into.
+//! The robot: a constant [`Model`] of a kinematic tree of rigid bodies, joints and DC motors, and
+//! the preallocated [`Data`] that every algorithm writes into.
 //!
-//! Body `i` (0-based) is carried by joint `i`, whose parent is body `i - 1` (body `-1` is the fixed
-//! base). The body frame is the joint frame moved by the joint: at `q_i = 0` it is placed in the
+//! Body `i` (0-based) is carried by joint `i`, whose parent is body `parents[i]` (Featherstone's
+//! `lambda(i)`, always `< i`; `None` is the fixed base). A serial chain is `lambda(i) = i - 1`.
+//! The body frame is the joint frame moved by the joint: at `q_i = 0` it is placed in the
 //! parent's frame by the joint's fixed `placement`.
 
 mod file;
 mod urdf;
 
-pub use file::{load_robot, parse_robot_toml};
-pub use urdf::{parse_sidecar, parse_urdf, Sidecar};
+pub use file::{load_robot, load_robot_with_sidecar, parse_robot_toml};
+pub use urdf::{parse_sidecar, parse_urdf, MimicPolicy, Sidecar};
 
 use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, RotKind, Transform, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3xX};
@@ -79,6 +80,23 @@ impl Joint {
             JointKind::Prismatic => Transform { e: Mat3::identity(), r: self.axis * q, kind: RotKind::Identity },
         }
     }
+}
+
+/// What a robot file says about a joint beyond its dynamics: its type as written and its URDF
+/// `<limit>`, `<dynamics friction>` and `<mimic>`. brace reports them (`brace robot`); the
+/// dynamics do not use them (docs/robot-file.md).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct JointInfo {
+    /// `revolute`, `continuous` or `prismatic`.
+    pub kind: String,
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    pub velocity: Option<f64>,
+    pub effort: Option<f64>,
+    /// Coulomb friction of `<dynamics friction>` (N m or N); not simulated.
+    pub friction: f64,
+    /// `<mimic joint multiplier offset>` of a joint read as independent.
+    pub mimic: Option<(String, f64, f64)>,
 }
 
 /// A DC motor and its gear, paper Eq (7)-(18).
@@ -152,6 +170,15 @@ pub struct Model {
     pub name: String,
     pub bodies: Vec<Body>,
     pub joints: Vec<Joint>,
+    /// Parent body of each body (`lambda(i) < i`; `None`: the fixed base).
+    pub parents: Vec<Option<usize>>,
+    /// Per joint, its type as written, limits and friction (not used by the dynamics).
+    pub joint_info: Vec<JointInfo>,
+    /// Joints of the file held fixed at a value and merged into their parent, in name order.
+    pub locked: Vec<(String, f64)>,
+    /// What the file says that no rigid body has (a URDF link's impossible inertia), read as
+    /// written all the same.
+    pub warnings: Vec<String>,
     /// One entry per joint; `None` for a joint driven by a torque directly.
     pub motors: Vec<Option<Motor>>,
     /// Gravity acceleration in the base frame, m/s^2.
@@ -178,7 +205,7 @@ pub(crate) struct Drive {
 }
 
 impl Model {
-    /// Assemble and validate. `path` only labels error messages.
+    /// Assemble and validate a serial chain (`lambda(i) = i - 1`). `path` only labels error messages.
     pub fn new(
         path: &str,
         name: String,
@@ -188,18 +215,64 @@ impl Model {
         gravity: Vec3,
         points: Vec<Point>,
     ) -> Result<Model, ModelError> {
+        let parents = (0..joints.len()).map(|i| i.checked_sub(1)).collect();
+        Model::new_tree(path, name, bodies, joints, parents, motors, gravity, points)
+    }
+
+    /// Assemble and validate a kinematic tree: `parents[i]` is body `i`'s parent (`< i`), `None`
+    /// the fixed base. `path` only labels error messages.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_tree(
+        path: &str,
+        name: String,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        parents: Vec<Option<usize>>,
+        motors: Vec<Option<Motor>>,
+        gravity: Vec3,
+        points: Vec<Point>,
+    ) -> Result<Model, ModelError> {
+        Model::assemble(path, name, bodies, joints, parents, motors, gravity, points, true)
+    }
+
+    /// [`Model::new_tree`]; with `physical_bodies` false (URDF), a body only needs a finite
+    /// mass >= 0 and a finite inertia, as real robot files have zero-mass links and inertias no
+    /// rigid body has (they are read as written, like Pinocchio does).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(
+        path: &str,
+        name: String,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        parents: Vec<Option<usize>>,
+        motors: Vec<Option<Motor>>,
+        gravity: Vec3,
+        points: Vec<Point>,
+        physical_bodies: bool,
+    ) -> Result<Model, ModelError> {
         let bad = |field: String, reason: String| ModelError::Invalid { path: path.to_string(), field, reason };
         if joints.is_empty() {
             return Err(bad("joints".into(), "is empty: a robot needs at least one joint".into()));
         }
-        if bodies.len() != joints.len() || motors.len() != joints.len() {
-            return Err(bad("links".into(), "must give one body and one joint per link".into()));
+        if bodies.len() != joints.len() || motors.len() != joints.len() || parents.len() != joints.len() {
+            return Err(bad("links".into(), "must give one body, one joint and one parent per link".into()));
+        }
+        for (i, p) in parents.iter().enumerate() {
+            if let Some(p) = *p
+                && p >= i
+            {
+                return Err(bad(
+                    format!("links[{i}] ({}).parent", bodies[i].name),
+                    format!("= body {p} does not come before body {i}: list every parent before its children"),
+                ));
+            }
         }
         if !gravity.iter().all(|g| g.is_finite()) {
             return Err(bad("gravity".into(), format!("= {gravity:?} is not finite")));
         }
         for (i, b) in bodies.iter().enumerate() {
-            validate_body(b).map_err(|(f, r)| bad(format!("links[{i}] ({}).{f}", b.name), r))?;
+            let check = if physical_bodies { validate_body(b) } else { validate_body_finite(b) };
+            check.map_err(|(f, r)| bad(format!("links[{i}] ({}).{f}", b.name), r))?;
         }
         for (i, j) in joints.iter().enumerate() {
             let field = |f: &str| format!("joints[{i}] ({}).{f}", j.name);
@@ -250,13 +323,43 @@ impl Model {
                 })
             })
             .collect();
-        Ok(Model { name, bodies, joints, motors, gravity, points, jm, damping_total, drives })
+        let joint_info = joints
+            .iter()
+            .map(|j| JointInfo {
+                kind: match j.kind {
+                    JointKind::Revolute => "revolute".into(),
+                    JointKind::Prismatic => "prismatic".into(),
+                },
+                ..Default::default()
+            })
+            .collect();
+        Ok(Model { name, bodies, joints, parents, joint_info, locked: Vec::new(), warnings: Vec::new(), motors, gravity, points, jm, damping_total, drives })
     }
 
     /// Number of joints (degrees of freedom).
     #[inline]
     pub fn nv(&self) -> usize {
         self.joints.len()
+    }
+
+    /// Whether the tree is a serial chain (`lambda(i) = i - 1`).
+    pub fn is_chain(&self) -> bool {
+        self.parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1))
+    }
+
+    /// Whether body `j` supports body `i` (is `i` or one of its ancestors).
+    pub fn supports(&self, j: usize, i: usize) -> bool {
+        let mut k = Some(i);
+        while let Some(b) = k {
+            if b == j {
+                return true;
+            }
+            if b < j {
+                return false;
+            }
+            k = self.parents[b];
+        }
+        false
     }
 
     /// Index of a named point.
@@ -268,6 +371,27 @@ impl Model {
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
     }
+}
+
+fn validate_body_finite(b: &Body) -> Result<(), (String, String)> {
+    if !(b.mass.is_finite() && b.mass >= 0.0) {
+        return Err(("mass".into(), format!("= {} must be >= 0 and finite (kg)", b.mass)));
+    }
+    if !(b.com.iter().all(|c| c.is_finite()) && b.inertia_com.iter().all(|c| c.is_finite())) {
+        return Err(("inertia".into(), "is not finite".into()));
+    }
+    Ok(())
+}
+
+/// Why an inertia is not one a rigid body can have, if it is not (for warnings on URDF links).
+pub fn unphysical_inertia(b: &Body) -> Option<String> {
+    if b.mass == 0.0 && b.inertia_com == Mat3::zeros() {
+        return None;
+    }
+    if b.mass == 0.0 {
+        return Some("is not zero on a link of zero mass".into());
+    }
+    validate_body(b).err().map(|(f, r)| if f == "inertia" { r } else { format!("{f} {r}") })
 }
 
 fn validate_body(b: &Body) -> Result<(), (String, String)> {
@@ -353,6 +477,8 @@ fn single_coordinate(s: &Motion) -> Option<(usize, f64)> {
 /// Preallocated workspace of the algorithms. Nothing allocates after [`Data::new`].
 #[derive(Clone, Debug)]
 pub struct Data {
+    /// Whether the model is a serial chain: every entry of `M` is then written, none zeroed.
+    pub(crate) chain: bool,
     /// Whether each joint's placement has no rotation (a fast path of forward kinematics).
     pub placement_is_translation: Vec<bool>,
     /// Whether CRBA works in world coordinates: some joint transform is a general rotation (a
@@ -422,6 +548,7 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let n = model.nv();
         Data {
+            chain: model.is_chain(),
             // From the matrices, not the kinds: the fields are public and could be edited.
             placement_is_translation: model.joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
             crba_in_world: model
