@@ -787,7 +787,7 @@ fn braced_contact_on_one_branch_of_a_tree_closes_the_energy_balance() {
     forward_kinematics(&model, &mut data, &q0);
     point_jacobian(&model, &mut data, contacts[0].body, &contacts[0].point);
     assert!(data.jac.column(4).norm() == 0.0 && data.jac.column(5).norm() == 0.0);
-    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01 };
+    let dp = Integrator::DormandPrince { rtol: 1e-10, atol: 1e-10, max_step: 0.01, max_steps: brace::sim::integrator::DEFAULT_MAX_STEPS };
     let out = braced_run(&model, &contacts, &q0, dp, 20.0, false);
     eprintln!(
         "tree, braced elbow, DOPRI 1e-10: electrical residual {:.3e} J, link residual {:.3e} J of E = {:.4} J, max |C| {:.3e}",
