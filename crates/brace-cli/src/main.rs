@@ -28,6 +28,8 @@ enum Command {
     Paper(paper::Args),
     /// Run a scenario over the Cartesian product of parameter values, in parallel, resumable.
     Sweep(sweep::Args),
+    /// Merge the shard folders of one sweep (`brace sweep --shard I/N`) into the whole sweep.
+    Merge(sweep::MergeArgs),
     /// Find the parameters (the bracing position) that optimise an objective.
     Optimize(optimize::Args),
 }
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run::run_cmd(a),
         Command::Paper(a) => paper::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => sweep::merge(a),
         Command::Optimize(a) => optimize::run(a),
     };
     match result {

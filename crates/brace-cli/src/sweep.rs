@@ -1,12 +1,14 @@
 //! `brace sweep SCENARIO --set KEY=VALUES ...`: the Cartesian product of the values, in parallel,
-//! resumable; sweep.csv, sweep.json and plots.
+//! resumable, whole or one shard of it; sweep.csv, sweep.json and plots. `brace merge`: shards
+//! into the whole sweep.
 
 use crate::plot::{heat_map, line_chart, Series, Style};
 use crate::run::{overrides, write_atomic};
 use anyhow::{bail, Context, Result};
-use brace::study::sweep::{check_points, parse_axis, points, run_sweep, to_csv, to_json, Axis, Row};
+use brace::study::sweep::{done_rows, parse_axis, run_points, to_csv, to_json, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,12 +22,17 @@ pub struct Args {
     /// Sweep the unbraced arm (contact.enabled = false).
     #[arg(long)]
     unbraced: bool,
-    /// Output directory (default out/sweep-NAME); a killed sweep resumes from it.
+    /// Output directory (default out/sweep-NAME, or out/sweep-NAME-shard-I-of-N); a killed sweep
+    /// resumes from it.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Run only part I of N (1 <= I <= N): the points k with k % N == I - 1. `brace merge`
+    /// joins the parts (docs/distributed.md).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
     /// Print sweep.json on stdout.
     #[arg(long)]
     json: bool,
@@ -34,52 +41,163 @@ pub struct Args {
     plot: Vec<String>,
 }
 
+fn duration_text(secs: f64) -> String {
+    match secs {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s => format!("{:.1} h", s / 3600.0),
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
     let axes: Vec<Axis> = a.set.iter().map(|s| parse_axis(s).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
-    let mut keys: Vec<&str> = axes.iter().map(|x| x.key.as_str()).collect();
-    keys.sort();
-    if keys.windows(2).any(|w| w[0] == w[1]) {
-        bail!("--set names the same key twice");
-    }
     let base = overrides(&a.with, a.unbraced)?;
-    let pts = points(&axes);
+    let plan = Plan::new(&a.scenario, base, axes)?;
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::WHOLE);
     if let Some(t) = a.threads {
+        if t == 0 {
+            bail!("--threads 0: give at least 1, or leave it out for all cores");
+        }
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().ok();
     }
-    // Every point is checked before any simulation runs.
-    let scenarios = check_points(&a.scenario, &base, &pts).map_err(anyhow::Error::msg)?;
-    let name = scenarios.first().map(|s| s.name()).unwrap_or_default();
-    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{name}")));
+    let total = plan.total();
+    let mine: Vec<usize> = shard.indices(total).collect();
+    // The count first: a huge sweep says what it is before any work.
+    if shard.is_whole() {
+        eprintln!("sweep: {total} points");
+    } else {
+        eprintln!("sweep: {total} points; shard {shard} runs {} of them (k % {} == {})", mine.len(), shard.count, shard.index - 1);
+    }
+    let first = plan.load(mine.first().copied().unwrap_or(0))?;
+    let name = first.name();
+    // Checked before any simulation: every point of a sweep up to CHECK_ALL_UP_TO points; a
+    // larger one checks a sample (every value of every axis, the corners) once the estimate is
+    // out, and every other point as it runs.
+    let check_all = mine.len() <= CHECK_ALL_UP_TO;
+    if check_all {
+        plan.check(&mine)?;
+    }
+    let default_dir = if shard.is_whole() { format!("sweep-{name}") } else { format!("sweep-{name}-shard-{}-of-{}", shard.index, shard.count) };
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(default_dir));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let spec = serde_json::json!({"scenario": a.scenario.display().to_string(), "set": a.set, "with": base});
+    let spec = Spec::new(&plan, &first, shard)?;
     let spec_path = dir.join("sweep-spec.json");
-    if let Ok(old) = std::fs::read_to_string(&spec_path) {
-        let old: serde_json::Value = serde_json::from_str(&old).unwrap_or_default();
-        if old != spec {
-            bail!("{} holds a different sweep ({}); give another --out or remove it", dir.display(), spec_path.display());
+    if spec_path.exists() {
+        let why = match Spec::read(&dir) {
+            Ok(old) => spec.difference(&old).or_else(|| (old.shard != spec.shard).then(|| format!("shard {} against {}", old.shard.unwrap_or(Shard::WHOLE), shard))),
+            Err(e) => Some(e.to_string()),
+        };
+        if let Some(why) = why {
+            bail!("{} holds a different sweep ({why}); give another --out or remove it", dir.display());
         }
     }
     write_atomic(&spec_path, serde_json::to_string_pretty(&spec)?.as_bytes())?;
-    let done = (0..pts.len()).filter(|&i| brace::study::sweep::read_row(&brace::study::sweep::point_path(&dir, i)).is_some()).count();
-    let pb = ProgressBar::new(pts.len() as u64);
+    let store = Store::open(&dir)?;
+    let mut done = done_rows(&plan, store.read()?);
+    done.retain(|k, _| shard.contains(*k));
+    let pending: Vec<usize> = mine.iter().copied().filter(|k| !done.contains_key(k)).collect();
+    if !done.is_empty() {
+        eprintln!("resuming: {} of {} points already done", done.len(), mine.len());
+    }
+    // An estimate from the first point, run alone.
+    let threads = rayon::current_num_threads();
+    let mut fresh: Vec<Row> = Vec::with_capacity(pending.len());
+    if let Some(&k) = pending.first() {
+        let t0 = Instant::now();
+        fresh.extend(run_points(&plan, &[k], Some(&store), &|_| {})?);
+        let per = t0.elapsed().as_secs_f64();
+        let left = pending.len() - 1;
+        if left > 0 {
+            eprintln!(
+                "estimate: about {} for the other {left} points ({:.1} ms a point, {threads} thread{})",
+                duration_text(per * left as f64 / threads as f64),
+                per * 1e3,
+                if threads > 1 { "s" } else { "" }
+            );
+        }
+    }
+    if !check_all {
+        let sample = plan.sample();
+        plan.check(&sample)?;
+        eprintln!("checked {} points (every value of every axis, the grid's corners); the others are checked as they run", sample.len());
+    }
+    let pb = ProgressBar::new(mine.len() as u64);
     pb.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}").unwrap().progress_chars("=> "));
     pb.set_message(format!("sweep {name}"));
-    pb.set_position(done as u64);
-    if done > 0 {
-        eprintln!("resuming: {done} of {} points already done", pts.len());
-    }
-    let rows = run_sweep(&scenarios, &pts, Some(&dir), &|_: &Row| pb.inc(1)).map_err(anyhow::Error::msg)?;
+    pb.set_position((done.len() + fresh.len()) as u64);
+    let rest = pending.get(1..).unwrap_or_default();
+    fresh.extend(run_points(&plan, rest, Some(&store), &|_: &Row| pb.inc(1))?);
     pb.finish_and_clear();
-    write_atomic(&dir.join("sweep.csv"), to_csv(&axes, &rows).as_bytes())?;
-    let json = to_json(&axes, &rows);
+    for r in fresh {
+        done.insert(r.index, r);
+    }
+    let rows: Vec<Row> = mine.iter().map(|k| done.remove(k).expect("every point of the shard is done")).collect();
+    write_results(&dir, &name, &plan.axes, &rows, shard.is_whole().then_some(a.plot.as_slice()), a.json)
+}
+
+/// sweep.csv and sweep.json (and the plots, for a whole sweep); sweep.json on stdout with --json.
+pub fn write_results(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], plot: Option<&[String]>, json_out: bool) -> Result<()> {
+    write_atomic(&dir.join("sweep.csv"), to_csv(axes, rows).as_bytes())?;
+    let json = to_json(axes, rows);
     write_atomic(&dir.join("sweep.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    plots(&dir, &name, &axes, &rows, &a.plot)?;
-    if a.json {
+    if let Some(metrics) = plot {
+        plots(dir, name, axes, rows, metrics)?;
+    }
+    if json_out {
         crate::print_stdout(&serde_json::to_string_pretty(&json)?)?;
     } else {
         eprintln!("{} points: {}", rows.len(), dir.join("sweep.csv").display());
     }
     Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// Shard folders of one sweep (`brace sweep ... --shard I/N --out DIR`).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// The merged sweep's folder: sweep.csv, sweep.json, plots, and the rows (a complete,
+    /// resumable sweep folder).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print sweep.json on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Metrics to plot against the first parameter.
+    #[arg(long = "plot", default_values_t = ["energy.efficiency".to_string(), "tracking.rms".to_string(), "energy.electrical_sum".to_string()])]
+    plot: Vec<String>,
+}
+
+/// `brace merge DIR... --out DIR`: the shards of one sweep into the whole sweep's files.
+pub fn merge(a: MergeArgs) -> Result<()> {
+    let same = |x: &Path, y: &Path| match (x.canonicalize(), y.canonicalize()) {
+        (Ok(p), Ok(q)) => p == q,
+        _ => false,
+    };
+    if let Some(d) = a.dirs.iter().find(|d| same(d, &a.out)) {
+        bail!("--out {} is one of the shard folders: give a new folder", d.display());
+    }
+    let (mut spec, rows) = brace::study::sweep::merge(&a.dirs)?;
+    spec.shard = None;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    if a.out.join("sweep-spec.json").exists() {
+        let old = Spec::read(&a.out).map_err(anyhow::Error::from);
+        let why = old.map(|o| spec.difference(&o)).unwrap_or_else(|e| Some(e.to_string()));
+        if let Some(why) = why {
+            bail!("{} holds a different sweep ({why}); give another --out or remove it", a.out.display());
+        }
+    }
+    write_atomic(&a.out.join("sweep-spec.json"), serde_json::to_string_pretty(&spec)?.as_bytes())?;
+    let points = a.out.join("points");
+    std::fs::create_dir_all(&points).with_context(|| format!("creating {}", points.display()))?;
+    let mut log = String::new();
+    for r in &rows {
+        log.push_str(&brace::study::sweep::encode_row(r));
+        log.push('\n');
+    }
+    write_atomic(&points.join("rows-merged.jsonl"), log.as_bytes())?;
+    let plan = spec.plan()?;
+    write_results(&a.out, &spec.name, &plan.axes, &rows, Some(a.plot.as_slice()), a.json)
 }
 
 /// The paper's five bracing positions (Table 2) on the brace.x axis.

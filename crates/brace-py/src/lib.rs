@@ -5,8 +5,10 @@
 //! failure of a simulation `RuntimeError`, each with the message the CLI prints; a panic is
 //! caught and raised as `RuntimeError`, never unwound into Python.
 
-use brace::study::optimize::{check_box, optimize_scenario, optimum_json, pareto_axis, parse_var, Objective, Pareto, Var};
-use brace::study::sweep::{check_points, parse_axis, points, run_sweep, Axis, Row};
+use brace::study::optimize::{
+    check_box, grid_axes, grid_costs, optimize_scenario, optimize_scenario_with_grid, optimum_json, pareto_axis, parse_var, Objective, Pareto, Var,
+};
+use brace::study::sweep::{check_points, decode_row, done_rows, encode_row, parse_axis, points, run_points, run_sweep, Axis, Plan, Row, Shard, Spec, Store, SweepError, CHECK_ALL_UP_TO};
 use brace::study::{RunOutput, Scenario as CoreScenario};
 use brace::terms::DynamicsTerms;
 use brace::Model;
@@ -589,6 +591,183 @@ fn optimize<'py>(
     json_to_py(py, &json)
 }
 
+// ---------------------------------------------------------------------------------------------
+// The pieces of brace.distributed (python/brace/distributed.py): a sweep as plain data (scenario
+// path, overrides, axes as (key, [value text])) that Ray ships to its workers, batches of points
+// run in Rust, rows as the text lines of a sweep folder's row log.
+
+type AxesText = Vec<(String, Vec<String>)>;
+
+fn sweep_failure(e: SweepError) -> Failure {
+    match e {
+        SweepError::Run { .. } => Failure::Numerical(e.to_string()),
+        SweepError::Storage { .. } => Failure::Numerical(e.to_string()),
+        e => Failure::Input(e.to_string()),
+    }
+}
+
+fn plan_of(path: PathBuf, overrides: Vec<(String, String)>, axes: &AxesText) -> Result<Plan, Failure> {
+    let axes = axes.iter().map(|(k, v)| Axis::from_sorted(k, v.clone())).collect();
+    Plan::new(path, overrides, axes).map_err(sweep_failure)
+}
+
+/// The axes of `brace.sweep`'s {key: values}, as brace sweep reads and sorts them.
+#[pyfunction]
+fn _sweep_axes(axes: &Bound<'_, PyDict>) -> PyResult<AxesText> {
+    let mut list = Vec::new();
+    for (k, v) in axes.iter() {
+        let key: String = k.extract().map_err(|_| PyValueError::new_err("axis keys must be dotted-key strings, like \"brace.x\""))?;
+        let a = axis(&key, &v)?;
+        list.push((a.key, a.values));
+    }
+    if list.is_empty() {
+        return Err(PyValueError::new_err("nothing to sweep: give at least one {key: values}"));
+    }
+    Ok(list)
+}
+
+/// Check a sweep before it runs (GIL released): every point up to CHECK_ALL_UP_TO points, else
+/// the sample of brace sweep. Returns (points, points checked). ValueError for a bad point.
+#[pyfunction]
+fn _sweep_check(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText) -> PyResult<(usize, usize)> {
+    detached(py, move || {
+        let plan = plan_of(path, overrides, &axes)?;
+        let idx: Vec<usize> = if plan.total() <= CHECK_ALL_UP_TO { (0..plan.total()).collect() } else { plan.sample() };
+        plan.check(&idx).map_err(sweep_failure)?;
+        Ok((plan.total(), idx.len()))
+    })
+}
+
+/// Run the points `indices` of a sweep, one after another on `threads` threads (GIL released);
+/// returns one row-log line per point, in order. ValueError for a point that does not load,
+/// RuntimeError for a failed simulation.
+#[pyfunction]
+#[pyo3(signature = (path, overrides, axes, indices, threads=1))]
+fn _sweep_batch(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText, indices: Vec<usize>, threads: usize) -> PyResult<Vec<String>> {
+    let pool = thread_pool(Some(threads))?;
+    detached(py, move || {
+        let plan = plan_of(path, overrides, &axes)?;
+        if let Some(&k) = indices.iter().find(|&&k| k >= plan.total()) {
+            return Err(Failure::Input(format!("point {k} is beyond the sweep's {} points", plan.total())));
+        }
+        let rows = in_pool(&pool, || run_points(&plan, &indices, None, &|_| {})).map_err(sweep_failure)?;
+        Ok(rows.iter().map(encode_row).collect())
+    })
+}
+
+/// Open `dir` as the sweep folder of this sweep (as `brace sweep --out DIR` does): refuse a
+/// folder of another sweep, write sweep-spec.json, and return the row-log lines of the points
+/// already done there.
+#[pyfunction]
+fn _sweep_resume(py: Python<'_>, dir: PathBuf, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText) -> PyResult<Vec<String>> {
+    detached(py, move || {
+        let plan = plan_of(path, overrides, &axes)?;
+        let first = plan.load(0).map_err(sweep_failure)?;
+        let spec = Spec::new(&plan, &first, Shard::WHOLE).map_err(sweep_failure)?;
+        std::fs::create_dir_all(&dir).map_err(|e| Failure::Input(format!("creating {}: {e}", dir.display())))?;
+        if dir.join("sweep-spec.json").exists() {
+            let why = match Spec::read(&dir) {
+                Ok(old) => spec.difference(&old).or_else(|| old.shard.map(|s| format!("it holds shard {s}"))),
+                Err(e) => Some(e.to_string()),
+            };
+            if let Some(why) = why {
+                return Err(Failure::Input(format!("{} holds a different sweep ({why}); give another out or remove it", dir.display())));
+            }
+        }
+        let text = serde_json::to_string_pretty(&spec).map_err(|e| Failure::Numerical(e.to_string()))?;
+        brace::study::sweep::write_atomic(&dir.join("sweep-spec.json"), text.as_bytes()).map_err(Failure::Input)?;
+        let store = Store::open(&dir).map_err(sweep_failure)?;
+        let mut done: Vec<Row> = done_rows(&plan, store.read().map_err(sweep_failure)?).into_values().collect();
+        done.sort_by_key(|r| r.index);
+        Ok(done.iter().map(encode_row).collect())
+    })
+}
+
+fn decode_all(plan: &Plan, lines: &[String]) -> Result<Vec<Row>, Failure> {
+    let mut rows: Vec<Option<Row>> = vec![None; plan.total()];
+    for l in lines {
+        let r = decode_row(l).ok_or_else(|| Failure::Input(format!("not a sweep row: {l:.80}")))?;
+        if r.index >= plan.total() || r.params != plan.params(r.index) {
+            return Err(Failure::Input(format!("row {} ({:?}) is not that point of this sweep", r.index, r.params)));
+        }
+        let k = r.index;
+        rows[k] = Some(r);
+    }
+    let missing: Vec<usize> = (0..plan.total()).filter(|&k| rows[k].is_none()).collect();
+    if !missing.is_empty() {
+        return Err(Failure::Input(format!("{} of {} points have no row (first: {:?})", missing.len(), plan.total(), &missing[..missing.len().min(10)])));
+    }
+    Ok(rows.into_iter().flatten().collect())
+}
+
+/// The columns `brace.sweep` returns, from the row-log lines of every point (any order).
+#[pyfunction]
+fn _sweep_table<'py>(py: Python<'py>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText, lines: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+    let (plan, rows) = guarded(|| {
+        let plan = plan_of(path, overrides, &axes)?;
+        let rows = decode_all(&plan, &lines)?;
+        Ok((plan, rows))
+    })?;
+    sweep_columns(py, &plan.axes, &rows)
+}
+
+fn vars_of(vary: &Bound<'_, PyDict>) -> PyResult<Vec<Var>> {
+    let mut vars: Vec<Var> = Vec::new();
+    for (k, v) in vary.iter() {
+        let key: String = k.extract().map_err(|_| PyValueError::new_err("vary's keys must be dotted-key strings, like \"brace.x\""))?;
+        let bounds: Vec<Bound<'_, PyAny>> = v
+            .try_iter()
+            .and_then(|it| it.collect::<PyResult<Vec<_>>>())
+            .ok()
+            .filter(|b| b.len() == 2 && !v.is_instance_of::<PyString>())
+            .ok_or_else(|| PyValueError::new_err(format!("vary[{key:?}] must be a pair (lo, hi)")))?;
+        let (lo, hi) = (value_text(&bounds[0])?, value_text(&bounds[1])?);
+        vars.push(parse_var(&format!("{key}={lo}..{hi}")).map_err(PyValueError::new_err)?);
+    }
+    if vars.is_empty() {
+        return Err(PyValueError::new_err("nothing to vary: give at least one {key: (lo, hi)}"));
+    }
+    Ok(vars)
+}
+
+/// The sweep axes of `optimize`'s grid stage (checked: the box's corners and centre load).
+#[pyfunction]
+fn _optimize_grid(py: Python<'_>, scenario: PyRef<'_, Scenario>, vary: &Bound<'_, PyDict>, objective: &str, grid: usize) -> PyResult<AxesText> {
+    let vars = vars_of(vary)?;
+    Objective::parse(objective).map_err(PyValueError::new_err)?;
+    let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
+    drop(scenario);
+    detached(py, move || {
+        check_box(&path, &base, &vars).map_err(Failure::Input)?;
+        Ok(grid_axes(&vars, grid).into_iter().map(|a| (a.key, a.values)).collect())
+    })
+}
+
+/// `optimize`'s result (the same dict) from the grid's rows computed elsewhere: the grid costs
+/// from `lines`, then Brent or Nelder-Mead here (GIL released).
+#[pyfunction]
+#[pyo3(signature = (scenario, vary, lines, objective="efficiency", grid=11, tol=1e-4))]
+fn _optimize_finish<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, vary: &Bound<'py, PyDict>, lines: Vec<String>, objective: &str, grid: usize, tol: f64) -> PyResult<Bound<'py, PyAny>> {
+    let vars = vars_of(vary)?;
+    let objective = Objective::parse(objective).map_err(PyValueError::new_err)?;
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(PyValueError::new_err(format!("tol = {tol} must be positive")));
+    }
+    let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
+    drop(scenario);
+    let label = format!("scenario {}: ", path.display());
+    let json = detached(py, move || {
+        let axes: AxesText = grid_axes(&vars, grid).into_iter().map(|a| (a.key, a.values)).collect();
+        let plan = plan_of(path.clone(), base.clone(), &axes)?;
+        let rows = decode_all(&plan, &lines)?;
+        let costs = grid_costs(&vars, grid, &objective, &rows).map_err(Failure::Input)?;
+        let classify = |m: String| if m.contains(&label) { Failure::Input(m) } else { Failure::Numerical(m) };
+        let opt = optimize_scenario_with_grid(&path, &base, &vars, &objective, grid, tol, Some(costs)).map_err(classify)?;
+        Ok(optimum_json(&vars, &opt))
+    })?;
+    json_to_py(py, &json)
+}
+
 /// brace: dynamics of DC-motor-driven robot arms braced on their environment.
 ///
 /// `Robot.from_file(path).dynamics(q, qd, qdd, tau)` gives the joint-space terms;
@@ -603,6 +782,17 @@ fn _brace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_dynamics, m)?)?;
+    for f in [
+        wrap_pyfunction!(_sweep_axes, m)?,
+        wrap_pyfunction!(_sweep_check, m)?,
+        wrap_pyfunction!(_sweep_batch, m)?,
+        wrap_pyfunction!(_sweep_resume, m)?,
+        wrap_pyfunction!(_sweep_table, m)?,
+        wrap_pyfunction!(_optimize_grid, m)?,
+        wrap_pyfunction!(_optimize_finish, m)?,
+    ] {
+        m.add_function(f)?;
+    }
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

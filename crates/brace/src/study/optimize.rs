@@ -80,6 +80,16 @@ impl Objective {
         }
     }
 
+    /// [`Objective::cost`] from a sweep row's flat metrics (the same numbers).
+    pub fn cost_of_row(&self, r: &Row) -> f64 {
+        match self {
+            Objective::Efficiency => -r.metric("energy.efficiency"),
+            Objective::ElectricalEnergy => r.metric("energy.electrical_sum"),
+            Objective::RmsError => r.metric("tracking.rms"),
+            Objective::Weighted(t) => t.iter().map(|(w, o)| w * o.cost_of_row(r)).sum(),
+        }
+    }
+
     pub fn maximises(&self) -> bool {
         matches!(self, Objective::Efficiency)
     }
@@ -179,32 +189,53 @@ impl CostFunction for ProblemN<'_> {
 /// several variables), then Brent (one variable, inside the bracket of the best grid point) or
 /// Nelder-Mead (started at the best grid point). `tol` is the tolerance on x relative to the box.
 pub fn minimize<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64) -> Result<Minimum, String> {
+    minimize_with_grid(f, bounds, grid, tol, None)
+}
+
+/// Grid points per variable of [`minimize`]'s first stage.
+pub fn grid_per_axis(d: usize, grid: usize) -> usize {
+    let grid = grid.max(3);
+    if d == 1 { grid } else { (grid as f64).powf(1.0 / d as f64).ceil().max(3.0) as usize }
+}
+
+/// The nodes of [`minimize`]'s grid on every variable (ascending), and its points in the order
+/// evaluated (the first variable fastest).
+pub fn grid_points(bounds: &[(f64, f64)], grid: usize) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let d = bounds.len();
+    let per_axis = grid_per_axis(d, grid);
+    let nodes: Vec<Vec<f64>> = bounds.iter().map(|&(lo, hi)| (0..per_axis).map(|k| lo + (hi - lo) * k as f64 / (per_axis - 1) as f64).collect()).collect();
+    let points = (0..per_axis.pow(d as u32))
+        .map(|mut i| {
+            (0..d)
+                .map(|a| {
+                    let k = i % per_axis;
+                    i /= per_axis;
+                    nodes[a][k]
+                })
+                .collect()
+        })
+        .collect();
+    (nodes, points)
+}
+
+/// [`minimize`] with the costs of its grid (in [`grid_points`] order, inside the box so without
+/// penalty) computed elsewhere, e.g. on a cluster; `None` evaluates them here in parallel.
+pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64, grid_costs: Option<Vec<f64>>) -> Result<Minimum, String> {
     let d = bounds.len();
     if d == 0 {
         return Err("nothing to vary".into());
     }
     let trace = Mutex::new(Vec::new());
     let problem = Problem { f, bounds, trace: &trace };
-    let grid = grid.max(3);
-    let per_axis = if d == 1 { grid } else { (grid as f64).powf(1.0 / d as f64).ceil().max(3.0) as usize };
-    let total = per_axis.pow(d as u32);
-    let node = |k: usize, axis: usize| {
-        let (lo, hi) = bounds[axis];
-        lo + (hi - lo) * k as f64 / (per_axis - 1) as f64
-    };
-    let points: Vec<Vec<f64>> = (0..total)
-        .map(|mut i| {
-            (0..d)
-                .map(|a| {
-                    let k = i % per_axis;
-                    i /= per_axis;
-                    node(k, a)
-                })
-                .collect()
-        })
-        .collect();
+    let per_axis = grid_per_axis(d, grid);
+    let (_, points) = grid_points(bounds, grid);
+    let total = points.len();
     // The grid in parallel, traced in grid order so the trace does not depend on the threads.
-    let costs: Vec<f64> = points.par_iter().map(|p| problem.eval_untraced(p)).collect::<Result<_, _>>()?;
+    let costs: Vec<f64> = match grid_costs {
+        Some(c) if c.len() == total => c,
+        Some(c) => return Err(format!("{} grid costs for a grid of {total} points", c.len())),
+        None => points.par_iter().map(|p| problem.eval_untraced(p)).collect::<Result<_, _>>()?,
+    };
     trace.lock().unwrap().extend(points.iter().zip(&costs).map(|(p, &c)| Evaluation { params: p.clone(), cost: c }));
     let best = (0..total).min_by(|&a, &b| costs[a].total_cmp(&costs[b])).unwrap();
     if d == 1 {
@@ -290,6 +321,42 @@ pub fn optimize_scenario(
     grid: usize,
     tol: f64,
 ) -> Result<ScenarioOptimum, String> {
+    optimize_scenario_with_grid(scenario, base, vars, objective, grid, tol, None)
+}
+
+/// The sweep axes of [`optimize_scenario`]'s grid: every variable's nodes written as the
+/// optimiser writes its overrides (`{:?}`), so a sweep of them runs the grid's very scenarios.
+pub fn grid_axes(vars: &[Var], grid: usize) -> Vec<Axis> {
+    let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
+    let (nodes, _) = grid_points(&bounds, grid);
+    vars.iter().zip(nodes).map(|(v, n)| Axis::from_sorted(&v.key, n.iter().map(|x| format!("{x:?}")).collect())).collect()
+}
+
+/// The costs of the grid of [`grid_points`] from the rows of a sweep of [`grid_axes`] (any order).
+pub fn grid_costs(vars: &[Var], grid: usize, objective: &Objective, rows: &[Row]) -> Result<Vec<f64>, String> {
+    let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
+    let (_, points) = grid_points(&bounds, grid);
+    let by_params: std::collections::HashMap<Vec<String>, &Row> = rows.iter().map(|r| (r.params.iter().map(|p| p.1.clone()).collect(), r)).collect();
+    points
+        .iter()
+        .map(|p| {
+            let key: Vec<String> = p.iter().map(|x| format!("{x:?}")).collect();
+            let r = by_params.get(&key).ok_or_else(|| format!("no row for the grid point {key:?}"))?;
+            Ok(objective.cost_of_row(r))
+        })
+        .collect()
+}
+
+/// [`optimize_scenario`] with the grid's costs given ([`grid_costs`]), e.g. from a cluster.
+pub fn optimize_scenario_with_grid(
+    scenario: &Path,
+    base: &[(String, String)],
+    vars: &[Var],
+    objective: &Objective,
+    grid: usize,
+    tol: f64,
+    costs: Option<Vec<f64>>,
+) -> Result<ScenarioOptimum, String> {
     check_box(scenario, base, vars)?;
     let f = |x: &[f64]| -> Result<f64, String> {
         let s = Scenario::load(scenario, &overrides_for(base, vars, x)).map_err(|e| e.to_string())?;
@@ -297,7 +364,7 @@ pub fn optimize_scenario(
         Ok(objective.cost(&out.summary))
     };
     let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
-    let m = minimize(&f, &bounds, grid, tol)?;
+    let m = minimize_with_grid(&f, &bounds, grid, tol, costs)?;
     let s = Scenario::load(scenario, &overrides_for(base, vars, &m.x)).map_err(|e| e.to_string())?;
     let summary = run(&s).map_err(|e| e.to_string())?.summary;
     let sign = if objective.maximises() { -1.0 } else { 1.0 };

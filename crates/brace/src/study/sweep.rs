@@ -1,12 +1,19 @@
-//! Parameter sweeps: the Cartesian product of dotted-key value lists, every point checked before
-//! any simulation runs, run in parallel, each finished point written atomically so a killed sweep
-//! resumes where it stopped.
+//! Parameter sweeps: the Cartesian product of dotted-key value lists, checked before any
+//! simulation runs, run in parallel, each finished point appended to a row log so a killed sweep
+//! resumes where it stopped; deterministic shards of one sweep for many machines, and their merge.
+//!
+//! The point-to-index map (stable for a given sweep spec): the values of every axis are sorted
+//! (numerically when all are numbers, else as text); point `k` takes, for the axes in the order
+//! given, the digits of `k` in the mixed radix of the axis lengths, the last axis fastest. Shard
+//! `I/N` (1-based) holds the points `k` with `k % N == I - 1`: shard sizes differ by at most one
+//! and every shard samples every part of the grid, so their costs balance too.
 
 use super::run::{run, Summary};
-use super::scenario::Scenario;
+use super::scenario::{Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// One swept key and its values (kept as text, written into the scenario as TOML values).
 #[derive(Clone, Debug, PartialEq)]
@@ -86,16 +93,7 @@ pub struct Point {
 pub fn points(axes: &[Axis]) -> Vec<Point> {
     let total: usize = axes.iter().map(|a| a.values.len()).product();
     (0..total)
-        .map(|index| {
-            let mut rem = index;
-            let mut params = vec![(String::new(), String::new()); axes.len()];
-            for (k, a) in axes.iter().enumerate().rev() {
-                let m = a.values.len();
-                params[k] = (a.key.clone(), a.values[rem % m].clone());
-                rem /= m;
-            }
-            Point { index, params }
-        })
+        .map(|index| Point { index, params: digits(axes, index).iter().zip(axes).map(|(&d, a)| (a.key.clone(), a.values[d].clone())).collect() })
         .collect()
 }
 
@@ -148,60 +146,528 @@ pub fn flat_metrics(s: &Summary) -> Vec<(String, f64)> {
     v
 }
 
+/// A failed sweep: a bad spec, a point that does not load or whose run fails, the sweep folder,
+/// or shards that do not merge.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A bad sweep spec: axes, shard, output folder.
+    #[error("{0}")]
+    Spec(String),
+    /// A point that does not load (unknown key, wrong type, a pose out of reach).
+    #[error("at {at} (point {index}): {source}")]
+    Point {
+        index: usize,
+        at: String,
+        #[source]
+        source: ScenarioError,
+    },
+    /// A point whose simulation failed.
+    #[error("point {index} ({at}): {message}")]
+    Run { index: usize, at: String, message: String },
+    /// Reading or writing the sweep folder.
+    #[error("{path}: {message}")]
+    Storage { path: String, message: String },
+    /// Shard folders that are not one complete sweep.
+    #[error("{0}")]
+    Merge(String),
+}
+
+fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
+    SweepError::Storage { path: path.display().to_string(), message: e.to_string() }
+}
+
 /// Check every point before any simulation: unknown keys, wrong types, poses out of reach.
 pub fn check_points(scenario: &Path, base: &[(String, String)], pts: &[Point]) -> Result<Vec<Scenario>, String> {
     pts.par_iter()
         .map(|p| {
             let mut ov = base.to_vec();
             ov.extend(p.params.iter().cloned());
-            Scenario::load(scenario, &ov).map_err(|e| {
-                let at: Vec<String> = p.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
-                format!("at {}: {e}", at.join(" "))
-            })
+            Scenario::load(scenario, &ov).map_err(|e| format!("at {}: {e}", label(&p.params)))
         })
         .collect()
 }
 
-/// Where a sweep keeps its finished points.
+/// `key=value key=value`: a point as the messages name it.
+pub fn label(params: &[(String, String)]) -> String {
+    params.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+}
+
+/// Sweeps with at most this many points have every point checked before the first simulation;
+/// larger ones check [`Plan::sample`] first and every other point just before it runs, so a
+/// sweep of 10^6 points starts in seconds (docs/distributed.md).
+pub const CHECK_ALL_UP_TO: usize = 20_000;
+
+/// A sweep without its points spelled out: the scenario, the fixed overrides and the axes.
+/// Points are made on demand from their index ([`Plan::params`]), so a sweep of 10^6 points
+/// costs nothing before it runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub scenario: PathBuf,
+    /// Overrides applied to every point before the point's own.
+    pub base: Vec<(String, String)>,
+    pub axes: Vec<Axis>,
+    total: usize,
+}
+
+impl Plan {
+    pub fn new(scenario: impl Into<PathBuf>, base: Vec<(String, String)>, axes: Vec<Axis>) -> Result<Plan, SweepError> {
+        if axes.is_empty() {
+            return Err(SweepError::Spec("nothing to sweep: give at least one KEY=VALUES".into()));
+        }
+        let mut keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+        keys.sort();
+        if let Some(w) = keys.windows(2).find(|w| w[0] == w[1]) {
+            return Err(SweepError::Spec(format!("the key `{}` is swept twice: give each key one --set", w[0])));
+        }
+        if let Some(a) = axes.iter().find(|a| a.values.is_empty()) {
+            return Err(SweepError::Spec(format!("`{}` has no values", a.key)));
+        }
+        let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())).ok_or_else(|| {
+            SweepError::Spec(format!("the product of the axes' lengths ({}) overflows the point count", axes.iter().map(|a| a.values.len().to_string()).collect::<Vec<_>>().join(" x ")))
+        })?;
+        Ok(Plan { scenario: scenario.into(), base, axes, total })
+    }
+
+    /// Number of points.
+    pub fn total(&self) -> usize {
+        self.total
+    }
+
+    /// Position of the value of every axis at point `index` (the mixed-radix digits, last axis
+    /// fastest).
+    pub fn digits(&self, index: usize) -> Vec<usize> {
+        digits(&self.axes, index)
+    }
+
+    /// The overrides of point `index` (key, value text), in axis order.
+    pub fn params(&self, index: usize) -> Vec<(String, String)> {
+        self.digits(index).iter().zip(&self.axes).map(|(&d, a)| (a.key.clone(), a.values[d].clone())).collect()
+    }
+
+    /// Load (and so check) the scenario of point `index`.
+    pub fn load(&self, index: usize) -> Result<Scenario, SweepError> {
+        let params = self.params(index);
+        let mut ov = self.base.clone();
+        ov.extend(params.iter().cloned());
+        Scenario::load(&self.scenario, &ov).map_err(|source| SweepError::Point { index, at: label(&params), source })
+    }
+
+    /// Check the points `indices`, in parallel; the error is the first failing point in that order.
+    pub fn check(&self, indices: &[usize]) -> Result<(), SweepError> {
+        match indices.par_iter().find_map_first(|&i| self.load(i).err()) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The points checked up front in a sweep of more than [`CHECK_ALL_UP_TO`] points: every
+    /// value of every axis with the other axes at their first and at their last value, and the
+    /// corners of the grid (at most 1024), sorted.
+    pub fn sample(&self) -> Vec<usize> {
+        let lens: Vec<usize> = self.axes.iter().map(|a| a.values.len()).collect();
+        let index = |d: &[usize]| d.iter().zip(&lens).fold(0usize, |acc, (&x, &m)| acc * m + x);
+        let mut out = Vec::new();
+        for (k, &m) in lens.iter().enumerate() {
+            for j in 0..m {
+                for edge in [0usize, 1] {
+                    let d: Vec<usize> = lens.iter().enumerate().map(|(a, &ma)| if a == k { j } else if edge == 0 { 0 } else { ma - 1 }).collect();
+                    out.push(index(&d));
+                }
+            }
+        }
+        let d = lens.len().min(10);
+        for mask in 0..(1usize << d) {
+            let digits: Vec<usize> = lens.iter().enumerate().map(|(a, &m)| if a < d && mask >> a & 1 == 1 { m - 1 } else { 0 }).collect();
+            out.push(index(&digits));
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+}
+
+fn digits(axes: &[Axis], index: usize) -> Vec<usize> {
+    let mut rem = index;
+    let mut d = vec![0; axes.len()];
+    for (k, a) in axes.iter().enumerate().rev() {
+        let m = a.values.len();
+        d[k] = rem % m;
+        rem /= m;
+    }
+    d
+}
+
+/// Part `index` of `count` (1-based) of a sweep: the points `k` with `k % count == index - 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    /// `I/N` with 1 <= I <= N.
+    pub fn parse(s: &str) -> Result<Shard, SweepError> {
+        let bad = |why: &str| SweepError::Spec(format!("--shard {s}: {why}; write I/N with 1 <= I <= N, e.g. --shard 2/8 (the second of 8 parts)"));
+        let (i, n) = s.split_once('/').ok_or_else(|| bad("not of the form I/N"))?;
+        let i: usize = i.trim().parse().map_err(|_| bad("I is not a whole number"))?;
+        let n: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
+        if n == 0 {
+            return Err(bad("N = 0 parts"));
+        }
+        if i == 0 || i > n {
+            return Err(bad(&format!("I = {i} is outside 1..={n}")));
+        }
+        Ok(Shard { index: i, count: n })
+    }
+
+    pub fn contains(&self, k: usize) -> bool {
+        k % self.count == self.index - 1
+    }
+
+    /// The shard's points of a sweep of `total` points, in order.
+    pub fn indices(&self, total: usize) -> impl Iterator<Item = usize> {
+        (self.index - 1..total).step_by(self.count)
+    }
+
+    /// How many of `total` points the shard holds: floor or ceil of total / count.
+    pub fn len(&self, total: usize) -> usize {
+        let first = self.index - 1;
+        if total > first { (total - first).div_ceil(self.count) } else { 0 }
+    }
+
+    pub fn is_whole(&self) -> bool {
+        self.count == 1
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// FNV-1a, 64 bits: a fingerprint of the files a sweep reads, stable across platforms and Rust
+/// versions (unlike `std`'s hasher).
+pub fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// `sweep-spec.json`: what a sweep folder holds. Two folders hold parts of the same sweep when
+/// everything but `scenario` (the path as given) and `shard` agrees.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Spec {
+    /// Layout version of the folder (2: row logs in points/*.jsonl).
+    pub format: u32,
+    /// The scenario file as given on the command line.
+    pub scenario: String,
+    pub name: String,
+    /// FNV-1a of the scenario file's bytes then the robot file's, in hex.
+    pub files_fnv1a: String,
+    /// Every axis: key and sorted values.
+    pub axes: Vec<(String, Vec<String>)>,
+    /// Fixed overrides of every point.
+    pub with: Vec<(String, String)>,
+    pub points: usize,
+    /// Absent for the whole sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+}
+
+impl Spec {
+    /// The spec of `plan`, fingerprinting the scenario and robot files that `first` (any loaded
+    /// point of it) read.
+    pub fn new(plan: &Plan, first: &Scenario, shard: Shard) -> Result<Spec, SweepError> {
+        let read = |p: &Path| std::fs::read(p).map_err(|e| storage(p, e));
+        let h = fnv1a(&read(&plan.scenario)?, 0xcbf2_9ce4_8422_2325);
+        let h = fnv1a(&read(&first.robot_path)?, fnv1a(&[0], h));
+        Ok(Spec {
+            format: 2,
+            scenario: plan.scenario.display().to_string(),
+            name: first.name(),
+            files_fnv1a: format!("{h:016x}"),
+            axes: plan.axes.iter().map(|a| (a.key.clone(), a.values.clone())).collect(),
+            with: plan.base.clone(),
+            points: plan.total(),
+            shard: (!shard.is_whole()).then_some(shard),
+        })
+    }
+
+    /// What differs between two specs as sweeps (None: the same sweep).
+    pub fn difference(&self, other: &Spec) -> Option<String> {
+        if self.format != other.format {
+            return Some(format!("folder format {} against {}", self.format, other.format));
+        }
+        if self.files_fnv1a != other.files_fnv1a {
+            return Some(format!("the scenario or robot files differ ({} against {}, fingerprints {} and {})", self.scenario, other.scenario, self.files_fnv1a, other.files_fnv1a));
+        }
+        if self.axes != other.axes {
+            let show = |s: &Spec| s.axes.iter().map(|(k, v)| format!("{k} ({} values)", v.len())).collect::<Vec<_>>().join(", ");
+            return Some(format!("the swept values differ ({} against {})", show(self), show(other)));
+        }
+        if self.with != other.with {
+            return Some(format!("the fixed overrides differ ({:?} against {:?})", self.with, other.with));
+        }
+        if self.points != other.points {
+            return Some(format!("{} points against {}", self.points, other.points));
+        }
+        None
+    }
+
+    pub fn plan(&self) -> Result<Plan, SweepError> {
+        let axes = self.axes.iter().map(|(k, v)| Axis::from_sorted(k, v.clone())).collect();
+        Plan::new(&self.scenario, self.with.clone(), axes)
+    }
+
+    pub fn read(dir: &Path) -> Result<Spec, SweepError> {
+        let path = dir.join("sweep-spec.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| storage(&path, format!("{e}: not a brace sweep folder")))?;
+        serde_json::from_str(&text).map_err(|e| storage(&path, format!("not a sweep spec of this brace version ({e})")))
+    }
+}
+
+impl Axis {
+    /// An axis whose values are already in sweep order (from a [`Spec`]).
+    pub fn from_sorted(key: &str, values: Vec<String>) -> Axis {
+        let numbers = values.iter().map(|v| crate::units::parse_scalar(v).ok()).collect();
+        Axis { key: key.to_string(), values, numbers }
+    }
+}
+
+/// Where a sweep keeps its finished points: `DIR/points/rows-PID-NANOS.jsonl`, one log per
+/// process, a row a line (`encode_row`), appended as each point finishes. A killed process
+/// leaves at worst a torn last line, which is ignored; storage grows by files per run of the
+/// command, not per point.
+pub struct Store {
+    dir: PathBuf,
+    log: Mutex<Option<std::fs::File>>,
+}
+
+impl Store {
+    pub fn open(dir: &Path) -> Result<Store, SweepError> {
+        let points = dir.join("points");
+        std::fs::create_dir_all(&points).map_err(|e| storage(&points, e))?;
+        Ok(Store { dir: dir.to_path_buf(), log: Mutex::new(None) })
+    }
+
+    /// Every row the folder holds (see [`read_rows`]).
+    pub fn read(&self) -> Result<Vec<Row>, SweepError> {
+        read_rows(&self.dir)
+    }
+
+    /// Append one finished row to this process's log (created on the first row).
+    pub fn append(&self, row: &Row) -> Result<(), SweepError> {
+        use std::io::Write;
+        let mut line = encode_row(row);
+        line.push('\n');
+        let mut log = self.log.lock().unwrap_or_else(|p| p.into_inner());
+        if log.is_none() {
+            let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+            let path = self.dir.join("points").join(format!("rows-{}-{nanos}.jsonl", std::process::id()));
+            let f = std::fs::OpenOptions::new().create_new(true).append(true).open(&path).map_err(|e| storage(&path, e))?;
+            *log = Some(f);
+        }
+        let f = log.as_mut().expect("opened above");
+        f.write_all(line.as_bytes()).map_err(|e| storage(&self.dir.join("points"), e))
+    }
+}
+
+/// The rows of a sweep folder: every complete line of `points/*.jsonl` (files in name order),
+/// and the single-point `points/*.json` files of folders written before the row logs.
+pub fn read_rows(dir: &Path) -> Result<Vec<Row>, SweepError> {
+    let points = dir.join("points");
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(&points) {
+        Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
+        Err(e) => return Err(storage(&points, e)),
+    };
+    files.sort();
+    let mut rows = Vec::new();
+    for f in files {
+        match f.extension().and_then(|x| x.to_str()) {
+            Some("jsonl") => {
+                let text = std::fs::read_to_string(&f).map_err(|e| storage(&f, e))?;
+                // Only lines ended by a newline are complete.
+                let complete = text.rfind('\n').map_or("", |k| &text[..k]);
+                rows.extend(complete.lines().filter_map(decode_row));
+            }
+            Some("json") => rows.extend(read_row(&f)),
+            _ => {}
+        }
+    }
+    Ok(rows)
+}
+
+fn number(v: f64) -> serde_json::Value {
+    if v.is_finite() { serde_json::Value::from(v) } else { serde_json::Value::String(format!("{v:?}")) }
+}
+
+/// One row as one line of JSON: `{"index", "pid", "params": [[key, value]...], "metrics":
+/// [[name, number]...]}`, non-finite numbers as the strings `NaN`, `inf`, `-inf`; every number
+/// reads back to the same f64.
+pub fn encode_row(r: &Row) -> String {
+    let metrics: Vec<serde_json::Value> = r.metrics.iter().map(|(k, v)| serde_json::json!([k, number(*v)])).collect();
+    serde_json::json!({"index": r.index, "pid": r.pid, "params": r.params, "metrics": metrics}).to_string()
+}
+
+/// The row of an [`encode_row`] line; None for a torn or foreign line.
+pub fn decode_row(line: &str) -> Option<Row> {
+    let v: serde_json::Value = serde_json::from_str(line).ok()?;
+    let index = usize::try_from(v.get("index")?.as_u64()?).ok()?;
+    let pid = u32::try_from(v.get("pid")?.as_u64()?).ok()?;
+    let params: Vec<(String, String)> = serde_json::from_value(v.get("params")?.clone()).ok()?;
+    let metrics = v
+        .get("metrics")?
+        .as_array()?
+        .iter()
+        .map(|m| {
+            let name = m.get(0)?.as_str()?.to_string();
+            let x = m.get(1)?;
+            let x = x.as_f64().or_else(|| x.as_str().and_then(|s| s.parse().ok()))?;
+            Some((name, x))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some(Row { index, params, metrics, pid })
+}
+
+/// Where single-point files of older sweep folders were kept (still read on resume).
 pub fn point_path(dir: &Path, index: usize) -> PathBuf {
     dir.join("points").join(format!("{index:06}.json"))
 }
 
-/// Run the points not yet in `dir/points` (all when `dir` is None), in parallel, calling
-/// `on_done` after each. Returns every row, in order.
+fn run_one(s: &Scenario, index: usize, params: Vec<(String, String)>, pid: u32) -> Result<Row, SweepError> {
+    let out = run(s).map_err(|e| SweepError::Run { index, at: label(&params), message: e.to_string() })?;
+    Ok(Row { index, params, metrics: flat_metrics(&out.summary), pid })
+}
+
+/// Run the points not yet in `dir` (all when `dir` is None), in parallel, calling `on_done`
+/// after each new one. Returns every row, in order.
 pub fn run_sweep(
     scenarios: &[Scenario],
     pts: &[Point],
     dir: Option<&Path>,
     on_done: &(dyn Fn(&Row) + Sync),
 ) -> Result<Vec<Row>, String> {
-    if let Some(d) = dir {
-        std::fs::create_dir_all(d.join("points")).map_err(|e| format!("creating {}: {e}", d.display()))?;
+    let store = dir.map(Store::open).transpose().map_err(|e| e.to_string())?;
+    let mut done: std::collections::HashMap<usize, Row> = Default::default();
+    if let Some(st) = &store {
+        for r in st.read().map_err(|e| e.to_string())? {
+            done.entry(r.index).or_insert(r);
+        }
     }
     let pid = std::process::id();
-    let results: Vec<Result<Row, String>> = pts
-        .par_iter()
+    pts.par_iter()
         .zip(scenarios.par_iter())
         .map(|(p, s)| {
-            if let Some(d) = dir {
-                if let Some(row) = read_row(&point_path(d, p.index)).filter(|r| r.params == p.params) {
-                    return Ok(row);
-                }
+            if let Some(row) = done.get(&p.index).filter(|r| r.params == p.params) {
+                return Ok(row.clone());
             }
-            let out = run(s).map_err(|e| format!("point {} ({:?}): {e}", p.index, p.params))?;
-            let row = Row { index: p.index, params: p.params.clone(), metrics: flat_metrics(&out.summary), pid };
-            if let Some(d) = dir {
-                let text = serde_json::to_string(&row).map_err(|e| e.to_string())?;
-                write_atomic(&point_path(d, p.index), text.as_bytes())?;
+            let row = run_one(s, p.index, p.params.clone(), pid)?;
+            if let Some(st) = &store {
+                st.append(&row)?;
             }
             on_done(&row);
             Ok(row)
         })
-        .collect();
-    results.into_iter().collect()
+        .collect::<Result<Vec<Row>, SweepError>>()
+        .map_err(|e| e.to_string())
 }
 
-/// A finished point's row, if its file is complete.
+/// Run the points `indices` of `plan` in parallel (each loaded, so checked, just before it
+/// runs), appending each finished row to `store` and calling `on_done`. Returns the rows in the
+/// order of `indices`; stops at the first point that fails (the rows finished are kept).
+pub fn run_points(plan: &Plan, indices: &[usize], store: Option<&Store>, on_done: &(dyn Fn(&Row) + Sync)) -> Result<Vec<Row>, SweepError> {
+    let pid = std::process::id();
+    indices
+        .par_iter()
+        .map(|&i| {
+            let s = plan.load(i)?;
+            let row = run_one(&s, i, plan.params(i), pid)?;
+            if let Some(st) = store {
+                st.append(&row)?;
+            }
+            on_done(&row);
+            Ok(row)
+        })
+        .collect()
+}
+
+/// The rows of `rows` that belong to `plan` (right index and parameters), one per index: a map
+/// from index to row. Rows of another sweep are ignored.
+pub fn done_rows(plan: &Plan, rows: Vec<Row>) -> std::collections::HashMap<usize, Row> {
+    let mut done = std::collections::HashMap::new();
+    for r in rows {
+        if r.index < plan.total() && !done.contains_key(&r.index) && r.params == plan.params(r.index) {
+            done.insert(r.index, r);
+        }
+    }
+    done
+}
+
+/// Merge shard folders into the rows of the whole sweep, in order. Refuses folders of different
+/// sweeps (naming the folder and what differs), rows that disagree between two folders, and
+/// missing points (naming them and the shard that should hold them).
+pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
+    let first = dirs.first().ok_or_else(|| SweepError::Merge("nothing to merge: give the shard folders".into()))?;
+    let spec = Spec::read(first)?;
+    let plan = spec.plan()?;
+    let mut rows: Vec<Option<(usize, Row)>> = vec![None; plan.total()];
+    for (d, dir) in dirs.iter().enumerate() {
+        let s = Spec::read(dir)?;
+        if let Some(why) = spec.difference(&s) {
+            return Err(SweepError::Merge(format!("{} is not a part of the same sweep as {}: {why}", dir.display(), first.display())));
+        }
+        for r in read_rows(dir)? {
+            if r.index >= plan.total() || r.params != plan.params(r.index) {
+                return Err(SweepError::Merge(format!("{}: a row for point {} ({}) that is not that point of the sweep", dir.display(), r.index, label(&r.params))));
+            }
+            let slot = &mut rows[r.index];
+            match slot {
+                Some((d0, old)) if old.metrics != r.metrics => {
+                    return Err(SweepError::Merge(format!(
+                        "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
+                        r.index,
+                        label(&r.params),
+                        dirs[*d0].display(),
+                        dir.display()
+                    )));
+                }
+                Some(_) => {}
+                None => *slot = Some((d, r)),
+            }
+        }
+    }
+    let missing: Vec<usize> = (0..plan.total()).filter(|&k| rows[k].is_none()).collect();
+    if !missing.is_empty() {
+        let n = spec.shard.unwrap_or(Shard::WHOLE).count;
+        let mut shards: Vec<String> = missing.iter().map(|&k| format!("{}/{n}", k % n + 1)).collect();
+        shards.dedup();
+        shards.sort();
+        shards.dedup();
+        let named: Vec<String> = missing.iter().take(10).map(|&k| format!("{k} ({})", label(&plan.params(k)))).collect();
+        return Err(SweepError::Merge(format!(
+            "{} of {} points are missing: {}{}; they belong to shard{} {} (of the {n} parts of {}): run or finish {} (`brace sweep ... --shard {} --out DIR`) and merge again",
+            missing.len(),
+            plan.total(),
+            named.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" },
+            if shards.len() > 1 { "s" } else { "" },
+            shards.join(", "),
+            first.display(),
+            if shards.len() > 1 { "them" } else { "it" },
+            shards[0],
+        )));
+    }
+    Ok((spec, rows.into_iter().map(|r| r.expect("no point missing").1).collect()))
+}
+
+/// A single-point file's row (folders written before the row logs), if the file is complete.
 pub fn read_row(path: &Path) -> Option<Row> {
     let text = std::fs::read_to_string(path).ok()?;
     serde_json::from_str(&text).ok()
@@ -287,5 +753,83 @@ mod tests {
         assert_eq!(p[0].params, vec![("a".into(), "1".into()), ("b".into(), "x".into())]);
         assert_eq!(p[5].params, vec![("a".into(), "2".into()), ("b".into(), "z".into())]);
         assert!(p.iter().enumerate().all(|(i, q)| q.index == i));
+    }
+
+    #[test]
+    fn the_lazy_plan_gives_the_points_of_the_product() {
+        let axes = vec![parse_axis("a=1,2,3").unwrap(), parse_axis("b=x,y").unwrap(), parse_axis("c=0.5..0.7:3").unwrap()];
+        let plan = Plan::new("s.toml", vec![], axes.clone()).unwrap();
+        let pts = points(&axes);
+        assert_eq!(plan.total(), pts.len());
+        for p in &pts {
+            assert_eq!(plan.params(p.index), p.params);
+        }
+        // Every value of every axis is in the sample checked up front, and so are the corners.
+        let sample = plan.sample();
+        for (k, a) in axes.iter().enumerate() {
+            for j in 0..a.values.len() {
+                assert!(sample.iter().any(|&i| plan.digits(i)[k] == j), "{} = {} not sampled", a.key, a.values[j]);
+            }
+        }
+        assert!(sample.contains(&0) && sample.contains(&(plan.total() - 1)));
+        assert!(Plan::new("s.toml", vec![], vec![axes[0].clone(), axes[0].clone()]).is_err(), "a key swept twice");
+        let huge: Vec<Axis> = (0..5).map(|k| Axis::from_sorted(&format!("k{k}"), (0..100_000).map(|v| v.to_string()).collect())).collect();
+        assert!(matches!(Plan::new("s.toml", vec![], huge), Err(SweepError::Spec(m)) if m.contains("overflows")));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn shards_partition_the_points_into_balanced_interleaved_parts(total in 0usize..500, count in 1usize..40) {
+            let mut all = vec![];
+            let mut sizes = vec![];
+            for i in 1..=count {
+                let s = Shard::parse(&format!("{i}/{count}")).unwrap();
+                let idx: Vec<usize> = s.indices(total).collect();
+                proptest::prop_assert_eq!(idx.len(), s.len(total));
+                proptest::prop_assert!(idx.iter().all(|&k| s.contains(k) && k < total));
+                sizes.push(idx.len());
+                all.extend(idx);
+            }
+            all.sort_unstable();
+            proptest::prop_assert_eq!(all, (0..total).collect::<Vec<_>>());
+            proptest::prop_assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1);
+        }
+
+        #[test]
+        fn a_row_line_reads_back_to_the_same_bits(vals in proptest::collection::vec(proptest::num::f64::ANY, 0..8), index in 0usize..1_000_000, pid in 0u32..u32::MAX) {
+            let row = Row {
+                index,
+                params: vec![("brace.x".into(), "0.5".into()), ("controller.reading".into(), "a \"quoted\", value".into())],
+                metrics: vals.iter().enumerate().map(|(k, v)| (format!("m{k}"), *v)).collect(),
+                pid,
+            };
+            let back = decode_row(&encode_row(&row)).unwrap();
+            proptest::prop_assert_eq!(&back.params, &row.params);
+            proptest::prop_assert_eq!((back.index, back.pid), (row.index, row.pid));
+            let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), if m.1.is_nan() { u64::MAX } else { m.1.to_bits() })).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&back), bits(&row));
+        }
+    }
+
+    #[test]
+    fn the_row_log_keeps_complete_lines_and_ignores_a_torn_one() {
+        let dir = std::env::temp_dir().join(format!("brace-store-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let store = Store::open(&dir).unwrap();
+        let row = |i: usize| Row { index: i, params: vec![("a".into(), i.to_string())], metrics: vec![("m".into(), i as f64 * 0.1)], pid: 7 };
+        for i in 0..3 {
+            store.append(&row(i)).unwrap();
+        }
+        // A second process killed in the middle of a line.
+        let torn = encode_row(&row(3));
+        std::fs::write(dir.join("points").join("rows-1-1.jsonl"), format!("{}\n{}", encode_row(&row(4)), &torn[..torn.len() / 2])).unwrap();
+        let mut got = read_rows(&dir).unwrap();
+        got.sort_by_key(|r| r.index);
+        assert_eq!(got, vec![row(0), row(1), row(2), row(4)]);
+        let plan = Plan::new("s.toml", vec![], vec![Axis::from_sorted("a", (0..5).map(|v| v.to_string()).collect())]).unwrap();
+        let done = done_rows(&plan, got);
+        assert_eq!(done.len(), 4);
+        assert!(!done.contains_key(&3));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
