@@ -185,7 +185,8 @@ def _run(
     waiting = list(refs)
     try:
         while waiting:
-            ready, waiting = r.wait(waiting, num_returns=1)
+            # A timeout, so that Ctrl-C reaches this loop between waits.
+            ready, waiting = r.wait(waiting, num_returns=1, timeout=1.0)
             for ref in ready:
                 lines = r.get(ref)
                 if out is not None:

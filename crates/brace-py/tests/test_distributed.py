@@ -1,0 +1,175 @@
+"""brace.distributed on a local Ray cluster of 2 CPUs: the same table as brace.sweep to the last
+digit, a worker that dies mid-batch retried without changing the result, an interrupted sweep
+resumed without recomputing its finished batches, the grid of the optimiser on the cluster."""
+
+import _thread
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import brace
+
+from conftest import SCENARIO
+
+ray = pytest.importorskip("ray")
+bd = pytest.importorskip("brace.distributed")
+
+AXES = {"brace.x": "0.5..0.85:8", "path.radius": [0.25, 0.2]}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    if not ray.is_initialized():
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def scenario(duration=0.5):
+    s = brace.Scenario.from_file(str(SCENARIO))
+    s.set("duration", duration)
+    return s
+
+
+def assert_same_table(a, b):
+    assert list(a) == list(b), "same columns in the same order"
+    for k in a:
+        x, y = np.asarray(a[k]), np.asarray(b[k])
+        assert x.dtype == y.dtype and x.shape == y.shape, k
+        # To the last digit: the same bytes (NaN included).
+        assert x.tobytes() == y.tobytes(), f"{k}: {x} != {y}"
+
+
+def rows_in(folder):
+    """(file name, index) of every complete row line in a sweep folder."""
+    out = []
+    for name in sorted(os.listdir(os.path.join(folder, "points"))):
+        if name.endswith(".jsonl"):
+            with open(os.path.join(folder, "points", name)) as f:
+                out.extend((name, json.loads(line)["index"]) for line in f.read().splitlines())
+    return out
+
+
+def test_a_ray_sweep_equals_brace_sweep_to_the_last_digit(cluster, tmp_path):
+    s = scenario()
+    ref = brace.sweep(s, AXES)
+    for batch in (None, 1, 3, 100):
+        t = bd.sweep(s, AXES, batch=batch, progress=batch is None)
+        assert_same_table(t, ref)
+        assert t.stats["points"] == 16 and t.stats["computed"] == 16
+    # The conversions hold the same numbers.
+    df = t.to_pandas()
+    assert list(df.columns) == list(ref)
+    assert np.array_equal(df["energy.efficiency"].to_numpy(), ref["energy.efficiency"])
+    t.to_parquet(tmp_path / "sweep.parquet")
+    pq = pytest.importorskip("pyarrow.parquet")
+    back = pq.read_table(str(tmp_path / "sweep.parquet"))
+    assert back.column_names == list(ref)
+    assert np.array_equal(back.column("tracking.rms").to_numpy(), ref["tracking.rms"])
+    pl = pytest.importorskip("polars")
+    assert np.array_equal(t.to_polars()["brace.x"].to_numpy(), ref["brace.x"])
+    assert isinstance(t.to_polars(), pl.DataFrame)
+
+
+def test_a_task_whose_worker_dies_mid_batch_is_retried_and_the_result_is_unchanged(cluster, tmp_path):
+    s = scenario()
+    ref = brace.sweep(s, AXES)
+    crash = tmp_path / "crash"
+    crash.mkdir()
+    t = bd.sweep(s, AXES, batch=6, progress=False, _crash_once=str(crash))
+    # Every task's first attempt killed its worker process halfway through the batch.
+    assert t.stats["tasks"] == 3
+    assert sorted(os.listdir(crash)) == ["crashed-0", "crashed-12", "crashed-6"]
+    assert_same_table(t, ref)
+    # Without retries the same failure is an error, not a silently short table.
+    crash2 = tmp_path / "crash2"
+    crash2.mkdir()
+    with pytest.raises(Exception):
+        bd.sweep(s, AXES, batch=6, progress=False, retries=0, _crash_once=str(crash2))
+
+
+def test_an_interrupted_sweep_resumes_without_recomputing_finished_batches(cluster, tmp_path):
+    s = scenario(duration=2.0)
+    axes = {"brace.x": "0.5..0.85:12"}
+    ref = brace.sweep(s, axes)
+    out = str(tmp_path / "sweep")
+
+    def interrupt_after_two_batches():
+        t0 = time.time()
+        while time.time() - t0 < 120:
+            try:
+                if len([n for n in os.listdir(os.path.join(out, "points")) if n.endswith(".jsonl")]) >= 2:
+                    break
+            except FileNotFoundError:
+                pass
+            time.sleep(0.01)
+        _thread.interrupt_main()
+
+    watcher = threading.Thread(target=interrupt_after_two_batches)
+    watcher.start()
+    with pytest.raises(KeyboardInterrupt):
+        bd.sweep(s, axes, batch=1, progress=False, out=out)
+    watcher.join()
+    before = rows_in(out)
+    snapshot = {n: open(os.path.join(out, "points", n)).read() for n, _ in before}
+    assert 2 <= len(before) < 12, f"interrupted after {len(before)} points"
+
+    t = bd.sweep(s, axes, batch=1, progress=False, out=out)
+    assert t.stats["resumed"] == len(before)
+    assert t.stats["computed"] == 12 - len(before)
+    after = rows_in(out)
+    # The finished batches were kept as written and no point was computed twice.
+    for n, text in snapshot.items():
+        assert open(os.path.join(out, "points", n)).read() == text
+    assert sorted(i for _, i in after) == list(range(12))
+    assert_same_table(t, ref)
+    # The folder is a brace sweep folder: a third run has nothing left to do.
+    again = bd.sweep(s, axes, progress=False, out=out)
+    assert again.stats["computed"] == 0 and again.stats["resumed"] == 12
+    assert_same_table(again, ref)
+
+
+def test_the_optimiser_with_its_grid_on_the_cluster_gives_the_same_optimum(cluster):
+    s = scenario()
+    for vary, grid in [({"brace.x": (0.5, 0.8)}, 7), ({"brace.x": (0.5, 0.8), "path.radius": (0.2, 0.25)}, 9)]:
+        ref = brace.optimize(s, vary, objective="efficiency", grid=grid)
+        got = bd.optimize(s, vary, objective="efficiency", grid=grid, progress=False)
+        assert got == ref
+
+
+def test_bad_input_is_refused_before_any_task(cluster):
+    s = scenario()
+    with pytest.raises(ValueError, match="xx"):
+        bd.sweep(s, {"brace.xx": [0.5, 0.6]}, progress=False)
+    with pytest.raises(ValueError, match="beyond the reach"):
+        bd.sweep(s, {"brace.x": [0.5, 1.2]}, progress=False)
+    with pytest.raises(ValueError, match="batch"):
+        bd.sweep(s, {"brace.x": [0.5, 0.6]}, batch=0, progress=False)
+
+
+def test_the_default_batch_keeps_the_task_overhead_under_its_target():
+    for per_point in (1e-4, 1e-3, 0.013, 0.1, 2.0):
+        b = bd.default_batch(10**6, per_point, 2)
+        assert bd.TASK_OVERHEAD_S / (b * per_point) <= bd.OVERHEAD_TARGET + 1e-12 or b == 1
+    # Few points: every CPU still gets several tasks.
+    assert bd.default_batch(16, 1e-4, 2) == 2
+
+
+def test_without_ray_the_module_says_how_to_get_it():
+    code = (
+        "import sys; sys.modules['ray'] = None\n"
+        "import brace, brace.distributed as bd\n"
+        "try:\n"
+        "    bd.sweep(brace.Scenario.from_file(sys.argv[1]), {'brace.x': [0.5]})\n"
+        "except ImportError as e:\n"
+        "    print(e)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code, str(SCENARIO)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "pip install './crates/brace-py[ray]'" in p.stdout
