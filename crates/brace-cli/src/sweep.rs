@@ -74,9 +74,7 @@ pub fn run(a: Args) -> Result<()> {
     // larger one checks a sample (every value of every axis, the corners) once the estimate is
     // out, and every other point as it runs.
     let check_all = mine.len() <= CHECK_ALL_UP_TO;
-    if check_all {
-        plan.check(&mine)?;
-    }
+    let loaded = if check_all { Some(plan.load_all(&mine)?) } else { None };
     let default_dir = if shard.is_whole() { format!("sweep-{name}") } else { format!("sweep-{name}-shard-{}-of-{}", shard.index, shard.count) };
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(default_dir));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -96,6 +94,11 @@ pub fn run(a: Args) -> Result<()> {
     let mut done = done_rows(&plan, store.read()?);
     done.retain(|k, _| shard.contains(*k));
     let pending: Vec<usize> = mine.iter().copied().filter(|k| !done.contains_key(k)).collect();
+    let loaded: Option<Vec<_>> = loaded.map(|l| mine.iter().zip(l).filter(|(k, _)| !done.contains_key(k)).map(|(_, s)| s).collect());
+    let (head, tail) = match &loaded {
+        Some(l) if !l.is_empty() => (Some(&l[..1]), Some(&l[1..])),
+        _ => (None, None),
+    };
     if !done.is_empty() {
         eprintln!("resuming: {} of {} points already done", done.len(), mine.len());
     }
@@ -104,7 +107,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut fresh: Vec<Row> = Vec::with_capacity(pending.len());
     if let Some(&k) = pending.first() {
         let t0 = Instant::now();
-        fresh.extend(run_points(&plan, &[k], Some(&store), &|_| {})?);
+        fresh.extend(run_points(&plan, &[k], head, Some(&store), &|_| {})?);
         let per = t0.elapsed().as_secs_f64();
         let left = pending.len() - 1;
         if left > 0 {
@@ -126,7 +129,7 @@ pub fn run(a: Args) -> Result<()> {
     pb.set_message(format!("sweep {name}"));
     pb.set_position((done.len() + fresh.len()) as u64);
     let rest = pending.get(1..).unwrap_or_default();
-    fresh.extend(run_points(&plan, rest, Some(&store), &|_: &Row| pb.inc(1))?);
+    fresh.extend(run_points(&plan, rest, tail, Some(&store), &|_: &Row| pb.inc(1))?);
     pb.finish_and_clear();
     for r in fresh {
         done.insert(r.index, r);

@@ -8,7 +8,7 @@
 use brace::study::optimize::{
     check_box, grid_axes, grid_costs, optimize_scenario, optimize_scenario_with_grid, optimum_json, pareto_axis, parse_var, Objective, Pareto, Var,
 };
-use brace::study::sweep::{check_points, decode_row, done_rows, encode_row, parse_axis, points, run_points, run_sweep, Axis, Plan, Row, Shard, Spec, Store, SweepError, CHECK_ALL_UP_TO};
+use brace::study::sweep::{check_points, decode_row, done_rows, encode_row, parse_axis, points, run_one, run_points, run_sweep, Axis, Plan, Row, Shard, Spec, Store, SweepError, CHECK_ALL_UP_TO};
 use brace::study::{RunOutput, Scenario as CoreScenario};
 use brace::terms::DynamicsTerms;
 use brace::Model;
@@ -626,31 +626,43 @@ fn _sweep_axes(axes: &Bound<'_, PyDict>) -> PyResult<AxesText> {
     Ok(list)
 }
 
-/// Check a sweep before it runs (GIL released): every point up to CHECK_ALL_UP_TO points, else
-/// the sample of brace sweep. Returns (points, points checked). ValueError for a bad point.
+/// Check a sweep before it runs (GIL released): every point when `every` and the sweep has at
+/// most CHECK_ALL_UP_TO points, else brace sweep's sample (every value of every axis, the
+/// corners). Returns (points, points checked). ValueError for a bad point.
 #[pyfunction]
-fn _sweep_check(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText) -> PyResult<(usize, usize)> {
+#[pyo3(signature = (path, overrides, axes, every=true))]
+fn _sweep_check(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText, every: bool) -> PyResult<(usize, usize)> {
     detached(py, move || {
         let plan = plan_of(path, overrides, &axes)?;
-        let idx: Vec<usize> = if plan.total() <= CHECK_ALL_UP_TO { (0..plan.total()).collect() } else { plan.sample() };
+        let idx: Vec<usize> = if every && plan.total() <= CHECK_ALL_UP_TO { (0..plan.total()).collect() } else { plan.sample() };
         plan.check(&idx).map_err(sweep_failure)?;
         Ok((plan.total(), idx.len()))
     })
 }
 
-/// Run the points `indices` of a sweep, one after another on `threads` threads (GIL released);
-/// returns one row-log line per point, in order. ValueError for a point that does not load,
-/// RuntimeError for a failed simulation.
+/// Run the points `indices` of a sweep (GIL released): one after another on this thread when
+/// `threads` is 1 (a Ray task's one CPU), else on a pool of `threads`; returns one row-log line
+/// per point, in order. ValueError for a point that does not load, RuntimeError for a failed
+/// simulation.
 #[pyfunction]
 #[pyo3(signature = (path, overrides, axes, indices, threads=1))]
 fn _sweep_batch(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>, axes: AxesText, indices: Vec<usize>, threads: usize) -> PyResult<Vec<String>> {
-    let pool = thread_pool(Some(threads))?;
+    let pool = if threads == 1 { None } else { thread_pool(Some(threads))? };
     detached(py, move || {
         let plan = plan_of(path, overrides, &axes)?;
         if let Some(&k) = indices.iter().find(|&&k| k >= plan.total()) {
             return Err(Failure::Input(format!("point {k} is beyond the sweep's {} points", plan.total())));
         }
-        let rows = in_pool(&pool, || run_points(&plan, &indices, None, &|_| {})).map_err(sweep_failure)?;
+        let rows = if threads == 1 {
+            let pid = std::process::id();
+            indices
+                .iter()
+                .map(|&i| plan.load(i).and_then(|s| run_one(&s, i, plan.params(i), pid)))
+                .collect::<Result<Vec<Row>, SweepError>>()
+        } else {
+            in_pool(&pool, || run_points(&plan, &indices, None, None, &|_| {}))
+        }
+        .map_err(sweep_failure)?;
         Ok(rows.iter().map(encode_row).collect())
     })
 }

@@ -13,7 +13,10 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["Robot", "Scenario", "RunResult", "sweep", "optimize", "_bench_dynamics", "__version__"]
+__all__ = [
+    "Robot", "Scenario", "RunResult", "sweep", "optimize", "_bench_dynamics", "__version__",
+    "_sweep_axes", "_sweep_check", "_sweep_batch", "_sweep_resume", "_sweep_table", "_optimize_grid", "_optimize_finish",
+]
 
 _FloatArray = npt.NDArray[np.float64]
 _Vector = Union[Sequence[float], _FloatArray]
@@ -144,3 +147,36 @@ def _bench_dynamics(
     tau: Optional[_Vector] = None,
 ) -> float:
     """Seconds per call of Robot.dynamics's Rust side, timed over n calls inside Rust."""
+
+# The pieces of brace.distributed (python/brace/distributed.py): a sweep as plain data that Ray
+# ships to its workers, rows as the text lines of a sweep folder's row log.
+_Axes = list[tuple[str, list[str]]]
+_Overrides = Sequence[tuple[str, str]]
+
+def _sweep_axes(axes: Mapping[str, Any]) -> _Axes:
+    """brace.sweep's {key: values} as brace sweep reads and sorts them."""
+
+def _sweep_check(path: Union[str, PathLike[str]], overrides: _Overrides, axes: _Axes, every: bool = True) -> tuple[int, int]:
+    """Check a sweep's points (all when every and at most 20000, else brace sweep's sample): (points, checked)."""
+
+def _sweep_batch(path: Union[str, PathLike[str]], overrides: _Overrides, axes: _Axes, indices: Sequence[int], threads: int = 1) -> list[str]:
+    """Run the points `indices` (GIL released): one row-log line per point, in order."""
+
+def _sweep_resume(dir: Union[str, PathLike[str]], path: Union[str, PathLike[str]], overrides: _Overrides, axes: _Axes) -> list[str]:
+    """Open `dir` as this sweep's folder (refusing another sweep's): the rows already done."""
+
+def _sweep_table(path: Union[str, PathLike[str]], overrides: _Overrides, axes: _Axes, lines: Sequence[str]) -> dict[str, npt.NDArray[Any]]:
+    """brace.sweep's columns from the row lines of every point."""
+
+def _optimize_grid(scenario: Scenario, vary: Mapping[str, tuple[Union[float, str], Union[float, str]]], objective: str, grid: int) -> _Axes:
+    """The sweep axes of optimize's grid stage."""
+
+def _optimize_finish(
+    scenario: Scenario,
+    vary: Mapping[str, tuple[Union[float, str], Union[float, str]]],
+    lines: Sequence[str],
+    objective: str = "efficiency",
+    grid: int = 11,
+    tol: float = 1e-4,
+) -> dict[str, Any]:
+    """optimize's result from its grid's rows computed elsewhere."""

@@ -223,13 +223,17 @@ def sweep(
     address: a Ray cluster ("auto", "ray://host:10001"); None joins the running one or starts a
     local cluster (of `num_cpus` CPUs, default all). batch: points per task (None: measured,
     see default_batch). retries: times a task is retried when its worker dies. out: a sweep
-    folder to write every finished batch to, and to resume from. Every point is checked before
-    any task starts (ValueError), as brace.sweep does; a failed simulation raises RuntimeError.
+    folder to write every finished batch to, and to resume from. A sample of the points (every
+    value of every axis, the grid's corners) is checked before
+    any task starts, the others as their task loads them (ValueError, as brace.sweep raises); a
+    failed simulation raises RuntimeError.
     """
     _require_ray()
     ax = _brace._sweep_axes(dict(axes))
     path, overrides = scenario.path, [tuple(o) for o in scenario.overrides]
-    total, checked = _brace._sweep_check(path, overrides, ax)
+    # The sample up front (every value of every axis, the corners); every point is loaded, so
+    # checked, again by its task: checking all here would load every point twice.
+    total, checked = _brace._sweep_check(path, overrides, ax, False)
     t0 = time.perf_counter()
     lines, stats = _run(path, overrides, ax, total, address, batch, retries, progress, out, num_cpus, _crash_once)
     stats["checked"] = checked

@@ -252,6 +252,12 @@ impl Plan {
         Scenario::load(&self.scenario, &ov).map_err(|source| SweepError::Point { index, at: label(&params), source })
     }
 
+    /// Load the points `indices` in parallel; the error is the first failing point in that order.
+    pub fn load_all(&self, indices: &[usize]) -> Result<Vec<Scenario>, SweepError> {
+        let all: Vec<Result<Scenario, SweepError>> = indices.par_iter().map(|&i| self.load(i)).collect();
+        all.into_iter().collect()
+    }
+
     /// Check the points `indices`, in parallel; the error is the first failing point in that order.
     pub fn check(&self, indices: &[usize]) -> Result<(), SweepError> {
         match indices.par_iter().find_map_first(|&i| self.load(i).err()) {
@@ -541,7 +547,8 @@ pub fn point_path(dir: &Path, index: usize) -> PathBuf {
     dir.join("points").join(format!("{index:06}.json"))
 }
 
-fn run_one(s: &Scenario, index: usize, params: Vec<(String, String)>, pid: u32) -> Result<Row, SweepError> {
+/// Simulate one loaded point into its row.
+pub fn run_one(s: &Scenario, index: usize, params: Vec<(String, String)>, pid: u32) -> Result<Row, SweepError> {
     let out = run(s).map_err(|e| SweepError::Run { index, at: label(&params), message: e.to_string() })?;
     Ok(Row { index, params, metrics: flat_metrics(&out.summary), pid })
 }
@@ -579,16 +586,36 @@ pub fn run_sweep(
         .map_err(|e| e.to_string())
 }
 
-/// Run the points `indices` of `plan` in parallel (each loaded, so checked, just before it
-/// runs), appending each finished row to `store` and calling `on_done`. Returns the rows in the
-/// order of `indices`; stops at the first point that fails (the rows finished are kept).
-pub fn run_points(plan: &Plan, indices: &[usize], store: Option<&Store>, on_done: &(dyn Fn(&Row) + Sync)) -> Result<Vec<Row>, SweepError> {
+/// Run the points `indices` of `plan` in parallel, appending each finished row to `store` and
+/// calling `on_done`. `loaded` holds the points' scenarios (already loaded, so checked, in the
+/// order of `indices`); without it each point is loaded just before it runs. Returns the rows in
+/// the order of `indices`; stops at the first point that fails (the rows finished are kept).
+pub fn run_points(
+    plan: &Plan,
+    indices: &[usize],
+    loaded: Option<&[Scenario]>,
+    store: Option<&Store>,
+    on_done: &(dyn Fn(&Row) + Sync),
+) -> Result<Vec<Row>, SweepError> {
     let pid = std::process::id();
-    indices
-        .par_iter()
-        .map(|&i| {
-            let s = plan.load(i)?;
-            let row = run_one(&s, i, plan.params(i), pid)?;
+    if let Some(l) = loaded {
+        if l.len() != indices.len() {
+            return Err(SweepError::Spec(format!("{} loaded scenarios for {} points", l.len(), indices.len())));
+        }
+    }
+    (0..indices.len())
+        .into_par_iter()
+        .map(|j| {
+            let i = indices[j];
+            let own;
+            let s = match loaded {
+                Some(l) => &l[j],
+                None => {
+                    own = plan.load(i)?;
+                    &own
+                }
+            };
+            let row = run_one(s, i, plan.params(i), pid)?;
             if let Some(st) = store {
                 st.append(&row)?;
             }
