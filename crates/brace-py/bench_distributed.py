@@ -11,9 +11,13 @@
 import argparse
 import json
 import math
+import os
 import pathlib
 import platform
 import time
+
+# No usage report from Ray unless the environment asks for one.
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
 import ray
 
@@ -28,6 +32,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=400)
     ap.add_argument("--duration", type=float, default=1.0, help="simulated seconds of every run")
+    ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", type=pathlib.Path)
     a = ap.parse_args()
 
@@ -36,20 +41,23 @@ def main():
     axes = {"brace.x": f"0.5..0.85:{a.points // 4}", "path.radius": [0.2, 0.22, 0.25, 0.28]}
     n = (a.points // 4) * 4
 
-    brace.sweep(s, {"brace.x": [0.6]}, threads=2)  # warm
-    t0 = time.perf_counter()
-    ref = brace.sweep(s, axes, threads=2)
-    rayon_s = time.perf_counter() - t0
-
     t0 = time.perf_counter()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     init_s = time.perf_counter() - t0
     bd.sweep(s, {"brace.x": [0.5, 0.6, 0.7, 0.8]}, batch=1, progress=False)  # start the workers
+    brace.sweep(s, {"brace.x": [0.6]}, threads=2)  # warm
 
-    t0 = time.perf_counter()
-    got = bd.sweep(s, axes, progress=False)
-    ray_s = time.perf_counter() - t0
-    assert list(got) == list(ref) and all(got[k].tobytes() == ref[k].tobytes() for k in ref), "Ray and rayon differ"
+    # Rounds alternate the two so that a change of the machine's load hits both; best of rounds.
+    rayon_t, ray_t = [], []
+    for _ in range(a.rounds):
+        t0 = time.perf_counter()
+        ref = brace.sweep(s, axes, threads=2)
+        rayon_t.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        got = bd.sweep(s, axes, progress=False)
+        ray_t.append(time.perf_counter() - t0)
+        assert list(got) == list(ref) and all(got[k].tobytes() == ref[k].tobytes() for k in ref), "Ray and rayon differ"
+    rayon_s, ray_s = min(rayon_t), min(ray_t)
 
     # Per-task overhead, 1: empty tasks, 2 CPUs busy.
     @ray.remote(num_cpus=1)
@@ -85,6 +93,9 @@ def main():
         "rayon_2_threads_runs_per_s": n / rayon_s,
         "ray_2_cpus_runs_per_s": n / ray_s,
         "ray_over_rayon": rayon_s / ray_s,
+        "rayon_s_rounds": rayon_t,
+        "ray_s_rounds": ray_t,
+        "load_average_1min": os.getloadavg()[0],
         "ray_default_batch": got.stats.get("batch"),
         "ray_tasks": got.stats.get("tasks"),
         "ray_init_s": init_s,

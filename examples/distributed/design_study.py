@@ -12,9 +12,13 @@ folder: started again with the same --out, the study resumes where it stopped).
 """
 
 import argparse
+import os
 import pathlib
 import sys
 import time
+
+# No usage report from Ray unless the environment asks for one.
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
 import numpy as np
 

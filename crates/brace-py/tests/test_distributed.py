@@ -4,11 +4,15 @@ resumed without recomputing its finished batches, the grid of the optimiser on t
 
 import _thread
 import json
+import math
 import os
 import subprocess
 import sys
 import threading
 import time
+
+# No usage report from Ray (this machine has no network but the package registries).
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
 import numpy as np
 import pytest
@@ -153,12 +157,18 @@ def test_bad_input_is_refused_before_any_task(cluster):
         bd.sweep(s, {"brace.x": [0.5, 0.6]}, batch=0, progress=False)
 
 
-def test_the_default_batch_keeps_the_task_overhead_under_its_target():
-    for per_point in (1e-4, 1e-3, 0.013, 0.1, 2.0):
-        b = bd.default_batch(10**6, per_point, 2)
-        assert bd.TASK_OVERHEAD_S / (b * per_point) <= bd.OVERHEAD_TARGET + 1e-12 or b == 1
+def test_the_default_batch_keeps_the_task_overhead_under_5_percent_when_the_sweep_allows_it():
+    for per_point in (1e-4, 1e-3, 0.0055, 0.1, 2.0, 60.0):
+        for total, cpus in [(10**6, 2), (10**7, 3200), (400, 2), (16, 2)]:
+            b = bd.default_batch(total, per_point, cpus)
+            assert 1 <= b <= total
+            assert b * per_point <= bd.TASK_SECONDS_CAP or b == 1
+            assert b <= math.ceil(total / (cpus * bd.TASKS_PER_CPU)), "every CPU gets its tasks"
+            if total >= cpus * bd.TASKS_PER_CPU * bd.overhead_batch(per_point) and bd.overhead_batch(per_point) * per_point < bd.TASK_SECONDS_CAP:
+                assert bd.TASK_OVERHEAD_S / (b * per_point) < 0.05, (per_point, total, cpus, b)
     # Few points: every CPU still gets several tasks.
     assert bd.default_batch(16, 1e-4, 2) == 2
+    assert bd.overhead_batch(0.0055) == 15
 
 
 def test_without_ray_the_module_says_how_to_get_it():

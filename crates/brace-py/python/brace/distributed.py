@@ -40,15 +40,17 @@ MISSING_RAY = (
     "(from a checkout of brace), or pip install 'ray[default]>=2.9' tqdm pandas pyarrow"
 )
 
-# Measured on the build machine (docs/distributed.md): a Ray task on a local cluster costs about
-# this much beyond its work, scheduling and result transfer included.
+# Measured on the build machine (docs/distributed.md: 1.1-2.1 ms on a loaded 2-core machine): a
+# Ray task on a local cluster costs about this much beyond its work, scheduling and result
+# transfer included; twice the measured figure, for a loaded machine.
 TASK_OVERHEAD_S = 0.004
-# Batches are made large enough that the overhead stays under this fraction of the work ...
-OVERHEAD_TARGET = 0.02
-# ... but small enough that every CPU gets several tasks (load balance, retry cost).
+# Every CPU gets this many tasks (load balance at the end of the sweep) ...
 TASKS_PER_CPU = 4
+# ... and no task runs longer than this (a retried task loses at most this much work; results
+# and the progress bar move at least this often).
+TASK_SECONDS_CAP = 30.0
 
-__all__ = ["SweepTable", "sweep", "optimize", "default_batch", "MISSING_RAY"]
+__all__ = ["SweepTable", "sweep", "optimize", "default_batch", "overhead_batch", "MISSING_RAY"]
 
 
 def _require_ray():
@@ -90,11 +92,19 @@ class SweepTable(dict):
 
 
 def default_batch(total: int, seconds_per_point: float, cpus: int) -> int:
-    """Points per task: enough that TASK_OVERHEAD_S is under OVERHEAD_TARGET of a task's work,
-    at most what gives every CPU TASKS_PER_CPU tasks, at least 1."""
-    need = math.ceil(TASK_OVERHEAD_S / (OVERHEAD_TARGET * max(seconds_per_point, 1e-9)))
+    """Points per task: as many as give every CPU TASKS_PER_CPU tasks (fewest tasks, so the least
+    overhead and scheduler load), but no task longer than TASK_SECONDS_CAP; at least 1. The
+    overhead TASK_OVERHEAD_S is then under 5 % of a task whenever the sweep is large enough to
+    allow it (total >= cpus * TASKS_PER_CPU * overhead_batch(seconds_per_point))."""
+    per = max(seconds_per_point, 1e-9)
     fair = math.ceil(total / (max(cpus, 1) * TASKS_PER_CPU))
-    return max(1, min(need, fair, total))
+    cap = max(1, math.floor(TASK_SECONDS_CAP / per))
+    return max(1, min(fair, cap))
+
+
+def overhead_batch(seconds_per_point: float, target: float = 0.05) -> int:
+    """The smallest batch whose task overhead is under `target` of its work."""
+    return max(1, math.ceil(TASK_OVERHEAD_S / (target * max(seconds_per_point, 1e-9))))
 
 
 def _run_batch(path: str, overrides, axes, indices: List[int], crash_dir: Optional[str] = None) -> List[str]:
@@ -222,7 +232,7 @@ def sweep(
 
     address: a Ray cluster ("auto", "ray://host:10001"); None joins the running one or starts a
     local cluster (of `num_cpus` CPUs, default all). batch: points per task (None: measured,
-    see default_batch). retries: times a task is retried when its worker dies. out: a sweep
+    see default_batch: at 1-s runs of the paper arm, 50 points a task on 2 CPUs). retries: times a task is retried when its worker dies. out: a sweep
     folder to write every finished batch to, and to resume from. A sample of the points (every
     value of every axis, the grid's corners) is checked before
     any task starts, the others as their task loads them (ValueError, as brace.sweep raises); a
