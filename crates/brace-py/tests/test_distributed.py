@@ -3,6 +3,7 @@ digit, a worker that dies mid-batch retried without changing the result, an inte
 resumed without recomputing its finished batches, the grid of the optimiser on the cluster."""
 
 import _thread
+import importlib.util
 import json
 import math
 import os
@@ -183,3 +184,23 @@ def test_without_ray_the_module_says_how_to_get_it():
     p = subprocess.run([sys.executable, "-c", code, str(SCENARIO)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "pip install './crates/brace-py[ray]'" in p.stdout
+
+
+def test_the_design_study_example_runs_small(tmp_path):
+    pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    from conftest import ROOT
+
+    out = tmp_path / "study"
+    p = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "distributed" / "design_study.py"), "--scale", "0.002", "--cpus", "2", "--duration", "0.3", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "RAY_USAGE_STATS_ENABLED": "0"},
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "220 runs (0 resumed, 220 computed" in p.stdout, p.stdout
+    pq = pytest.importorskip("pyarrow.parquet")
+    assert pq.read_table(str(out / "design_study.parquet")).num_rows == 220
+    if importlib.util.find_spec("matplotlib") is not None:
+        assert (out / "best_bracing.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
