@@ -85,7 +85,8 @@ def main():
     ray.shutdown()
 
     per_point = rayon_s * 2 / n
-    need5 = math.ceil(overhead_ms / 1e3 / (0.05 * per_point))
+    # The larger of the two overheads (the second is the difference of two noisy timings).
+    need5 = math.ceil(max(overhead_ms, empty_ms) / 1e3 / (0.05 * per_point))
     res = {
         "machine": f"{platform.machine()}, {platform.system()}, python {platform.python_version()}, ray {ray.__version__}",
         "points": n,
@@ -109,7 +110,9 @@ def main():
     text = json.dumps(res, indent=2)
     print(text)
     if a.json:
-        a.json.write_text(text + "\n")
+        # Appended to the runs already there.
+        runs = json.loads(a.json.read_text())["runs"] if a.json.exists() else []
+        a.json.write_text(json.dumps({"runs": runs + [res]}, indent=2) + "\n")
 
 
 if __name__ == "__main__":
