@@ -77,9 +77,16 @@ def test_a_ray_sweep_equals_brace_sweep_to_the_last_digit(cluster, tmp_path):
     back = pq.read_table(str(tmp_path / "sweep.parquet"))
     assert back.column_names == list(ref)
     assert np.array_equal(back.column("tracking.rms").to_numpy(), ref["tracking.rms"])
+
+
+def test_a_ray_sweep_converts_to_polars(cluster):
     pl = pytest.importorskip("polars")
-    assert np.array_equal(t.to_polars()["brace.x"].to_numpy(), ref["brace.x"])
-    assert isinstance(t.to_polars(), pl.DataFrame)
+    s = scenario()
+    ref = brace.sweep(s, AXES)
+    df = bd.sweep(s, AXES, progress=False).to_polars()
+    assert isinstance(df, pl.DataFrame) and df.columns == list(ref)
+    for k in ref:
+        assert df[k].to_numpy().tobytes() == ref[k].tobytes(), k
 
 
 def test_a_task_whose_worker_dies_mid_batch_is_retried_and_the_result_is_unchanged(cluster, tmp_path):
