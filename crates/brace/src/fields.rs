@@ -218,6 +218,61 @@ mod tests {
         assert_eq!(edit_distance("muu", "mu"), 1);
     }
 
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Doc {
+        #[serde(default)]
+        items: Vec<Item>,
+        shape: Shape,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Item {
+        mu: f64,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+    #[allow(dead_code)]
+    enum Shape {
+        Circle { radius: f64, period: f64 },
+    }
+    fn parse(v: Value) -> Result<(), toml::de::Error> {
+        v.try_into::<Doc>().map(|_| ())
+    }
+    fn explain_text(text: &str) -> String {
+        let doc = Value::Table(toml::from_str(text).unwrap());
+        let e = parse(doc.clone()).unwrap_err();
+        explain(&doc, &e, parse)
+    }
+
+    #[test]
+    fn a_wrong_type_inside_a_tagged_table_names_the_field() {
+        // serde buffers an internally tagged enum and loses the field; explain finds it.
+        let m = explain_text("shape = { type = \"circle\", radius = \"abc\", period = 1.0 }");
+        assert_eq!(m, "`shape.radius`: invalid type: string \"abc\", expected a number");
+        let m = explain_text("shape = { type = \"circle\", radius = 1.0, period = true }");
+        assert_eq!(m, "`shape.period`: invalid type: boolean `true`, expected a number");
+    }
+
+    #[test]
+    fn an_error_in_an_array_of_tables_names_the_element() {
+        let shape = "shape = { type = \"circle\", radius = 1.0, period = 1.0 }";
+        let m = explain_text(&format!("{shape}\n[[items]]\nmu = 0.1\n[[items]]\nmu = \"x\""));
+        assert_eq!(m, "`items[1].mu`: invalid type: string \"x\", expected a number");
+        let m = explain_text(&format!("{shape}\n[[items]]\nmu = 0.1\n[[items]]\nmuu = 1.0"));
+        assert_eq!(m, "unknown field `items[1].muu`: did you mean `items[1].mu`? (the fields are `mu`)");
+    }
+
+    #[test]
+    fn unknown_keys_and_variants_get_the_nearest_known_one() {
+        let m = explain_text("shape = { type = \"circle\", radius = 1.0, period = 1.0 }\nitem = 3");
+        assert_eq!(m, "unknown field `item`: did you mean `items`? (the fields are `items`, `shape`)");
+        let m = explain_text("shape = { type = \"circel\", radius = 1.0, period = 1.0 }");
+        assert_eq!(m, "`shape.type` = \"circel\" is unknown: did you mean \"circle\"? (use one of \"circle\")");
+    }
+
     #[test]
     fn nearest_suggests_typos_only() {
         let c = ["enabled", "point", "surface", "law", "mu", "slip_eps"];

@@ -333,6 +333,13 @@ fn fuzz_cli_number_and_vector_parsing() {
 /// Inputs the fuzzer (or a hostile user) found, kept so they stay fixed.
 #[test]
 fn regressions() {
+    // A scenario changed after its checks (the fields are public) must not panic the metrics.
+    let mut s = brace::study::Scenario::load(&repo().join("scenarios/paper/sec4.1-braced.toml"), &[]).unwrap();
+    s.file.duration = 1e-320;
+    match brace::study::run(&s) {
+        Err(e) => assert!(e.to_string().contains("metrics need two"), "{e}"),
+        Ok(out) => assert!(out.recorder.len() >= 2, "a summary from {} rows", out.recorder.len()),
+    }
     assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().contains("empty"));
     assert!(brace::units::parse_vector("0,,0,0,0").is_err());
     // A range of 10^11 points formed 10^11 strings before the bound.

@@ -79,6 +79,16 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     let mut rec = Recorder::new();
     let zero = DVector::zeros(n);
     let (_, stats) = simulate(&mut sys, &opts, &s.q0, &zero, &zero, &mut rec)?;
+    // Scenario::resolve refuses duration * output_rate < 1; a Scenario changed after it is
+    // caught here, before the metrics index rows that do not exist.
+    if rec.len() < 2 {
+        return Err(SimError::Options(format!(
+            "the run recorded {} row(s) and its metrics need two: give duration * output_rate >= 1 (duration = {} s, output_rate = {} Hz)",
+            rec.len(),
+            f.duration,
+            f.output_rate
+        )));
+    }
 
     let layout = sys.layout;
     let names: Vec<String> = s.contacts.iter().map(|c| c.name.clone()).collect();
