@@ -617,7 +617,17 @@ fn inline_waypoints_csv(doc: &mut toml::Value, dir: &FsPath) -> Result<(), Strin
     if path.contains_key("times") || path.contains_key("points") {
         return Err("give path.csv or path.times/points, not both".into());
     }
-    let Path::Waypoints { times, points } = Path::waypoints_from_csv(&dir.join(file)).map_err(|e| format!("path.csv: {e}"))? else {
+    // A regular file of bounded size: `/dev/zero` or a FIFO would be read forever.
+    const MAX_CSV_BYTES: u64 = 64 << 20;
+    let full = dir.join(file);
+    match std::fs::metadata(&full) {
+        Ok(m) if !m.is_file() => return Err(format!("path.csv = {file:?} is not a regular file")),
+        Ok(m) if m.len() > MAX_CSV_BYTES => {
+            return Err(format!("path.csv = {file:?} holds {} bytes, beyond the bound of {MAX_CSV_BYTES} (64 MiB)", m.len()))
+        }
+        _ => {}
+    }
+    let Path::Waypoints { times, points } = Path::waypoints_from_csv(&full).map_err(|e| format!("path.csv: {e}"))? else {
         unreachable!("waypoints_from_csv returns waypoints")
     };
     path.remove("csv");
