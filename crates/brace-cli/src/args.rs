@@ -38,6 +38,11 @@ pub fn pareto_points(s: &str) -> Result<usize, String> {
     count(s, 2, 100_000)
 }
 
+/// `--threads`: 1 to 1024 worker threads (0 meant "all cores" to rayon, 10^5 spawned 10^5).
+pub fn threads(s: &str) -> Result<usize, String> {
+    count(s, 1, 1024)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -58,6 +63,8 @@ mod tests {
         }
         assert_eq!(grid("11").unwrap(), 11);
         assert!(pareto_points("1").is_err());
+        assert!(threads("0").is_err() && threads("100000").is_err());
+        assert_eq!(threads("2").unwrap(), 2);
         assert_eq!(pareto_points("46").unwrap(), 46);
     }
 }

@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::threads)]
     threads: Option<usize>,
     /// Print sweep.json on stdout.
     #[arg(long)]
