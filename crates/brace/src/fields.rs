@@ -84,7 +84,11 @@ pub fn located(text: &str, e: &toml::de::Error) -> String {
 pub fn located_as(text: &str, e: &toml::de::Error, msg: String) -> String {
     match e.span() {
         Some(span) => {
-            let before = &text[..span.start.min(text.len())];
+            let mut start = span.start.min(text.len());
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let before = &text[..start];
             let line = before.matches('\n').count() + 1;
             let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
             format!("line {line}, column {column}: {msg}")

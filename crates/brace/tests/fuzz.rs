@@ -133,7 +133,7 @@ fn bytes(rng: &mut Rng, line: &mut String) {
         0 if at < b.len() => {
             b.remove(at);
         }
-        1 => b.insert(at, *rng.pick(&['[', ']', '{', '}', '"', '=', ',', '.', '-', 'e', '#', '\'', '\\', '\n', '0', '9', '<', '>', '/'])),
+        1 => b.insert(at, *rng.pick(&['[', ']', '{', '}', '"', '=', ',', '.', '-', 'e', '#', '\'', '\\', '\n', '0', '9', '<', '>', '/', 'é', '\u{0}', '\u{1F600}'])),
         _ => b.truncate(at),
     }
     *line = b.into_iter().collect();
@@ -342,6 +342,9 @@ fn regressions() {
     }
     assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().contains("empty"));
     assert!(brace::units::parse_vector("0,,0,0,0").is_err());
+    // Multi-byte characters before a parse error: the line and column count characters.
+    let e = brace::model::parse_robot_toml("x.toml", "name = \"é\u{1F600}\"\nmass = = 1").unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
     // A range of 10^11 points formed 10^11 strings before the bound.
     assert!(check_cli(&"0..1:99999999999".to_string()).is_err());
     assert!(brace::study::sweep::parse_axis("brace.x=0..1:99999999999").unwrap_err().contains("exceed the bound"));
