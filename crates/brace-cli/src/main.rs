@@ -70,6 +70,16 @@ pub fn chain_message(e: &anyhow::Error) -> String {
     out
 }
 
+/// Print to stdout; a closed pipe (`brace ... | head`) ends quietly instead of panicking.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::chain_message;
@@ -91,15 +101,5 @@ mod tests {
         assert_eq!(chain_message(&e), "running x.toml: at t = 1 s: singular system");
         let plain = anyhow::anyhow!("bad").context("loading");
         assert_eq!(chain_message(&plain), "loading: bad");
-    }
-}
-
-/// Print to stdout; a closed pipe (`brace ... | head`) ends quietly instead of panicking.
-pub fn print_stdout(text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|_| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
     }
 }

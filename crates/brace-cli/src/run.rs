@@ -104,7 +104,7 @@ pub fn clear_earlier_run(dir: &Path) -> Result<std::collections::BTreeSet<std::f
         }
         Err(e) => return Err(e).with_context(|| format!("reading {}", manifest.display())),
     }
-    Ok(names(dir)?)
+    names(dir)
 }
 
 fn names(dir: &Path) -> Result<std::collections::BTreeSet<std::ffi::OsString>> {

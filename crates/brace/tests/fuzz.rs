@@ -10,6 +10,9 @@
 //! `BRACE_FUZZ_SEED` changes the seed. A failure prints the target, case and input; keep it as a
 //! regression case in `regressions()`.
 
+// The checks take `&I` for the generated input type, `String` included.
+#![allow(clippy::ptr_arg)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -96,7 +99,7 @@ fn mutate_toml(rng: &mut Rng, text: &str) -> String {
         }
         let i = rng.below(lines.len());
         match rng.below(9) {
-            0 | 1 | 2 => {
+            0..=2 => {
                 // A value replaced.
                 if let Some((k, _)) = lines[i].split_once('=') {
                     lines[i] = format!("{k}= {}", rng.pick(VALUES));
@@ -144,7 +147,7 @@ fn mutate_xml(rng: &mut Rng, text: &str) -> String {
     for _ in 0..1 + rng.below(4) {
         let i = rng.below(lines.len());
         match rng.below(6) {
-            0 | 1 | 2 => {
+            0..=2 => {
                 // An attribute value replaced.
                 let quotes: Vec<usize> = lines[i].match_indices('"').map(|(k, _)| k).collect();
                 if quotes.len() >= 2 {
