@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::threads)]
     threads: Option<usize>,
     /// Run only part I of N (1 <= I <= N): the points k with k % N == I - 1. `brace merge`
     /// joins the parts (docs/distributed.md).

@@ -10,6 +10,9 @@
 //! `BRACE_FUZZ_SEED` changes the seed. A failure prints the target, case and input; keep it as a
 //! regression case in `regressions()`.
 
+// The checks take `&I` for the generated input type, `String` included.
+#![allow(clippy::ptr_arg)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -96,7 +99,7 @@ fn mutate_toml(rng: &mut Rng, text: &str) -> String {
         }
         let i = rng.below(lines.len());
         match rng.below(9) {
-            0 | 1 | 2 => {
+            0..=2 => {
                 // A value replaced.
                 if let Some((k, _)) = lines[i].split_once('=') {
                     lines[i] = format!("{k}= {}", rng.pick(VALUES));
@@ -133,7 +136,7 @@ fn bytes(rng: &mut Rng, line: &mut String) {
         0 if at < b.len() => {
             b.remove(at);
         }
-        1 => b.insert(at, *rng.pick(&['[', ']', '{', '}', '"', '=', ',', '.', '-', 'e', '#', '\'', '\\', '\n', '0', '9', '<', '>', '/'])),
+        1 => b.insert(at, *rng.pick(&['[', ']', '{', '}', '"', '=', ',', '.', '-', 'e', '#', '\'', '\\', '\n', '0', '9', '<', '>', '/', 'é', '\u{0}', '\u{1F600}'])),
         _ => b.truncate(at),
     }
     *line = b.into_iter().collect();
@@ -144,7 +147,7 @@ fn mutate_xml(rng: &mut Rng, text: &str) -> String {
     for _ in 0..1 + rng.below(4) {
         let i = rng.below(lines.len());
         match rng.below(6) {
-            0 | 1 | 2 => {
+            0..=2 => {
                 // An attribute value replaced.
                 let quotes: Vec<usize> = lines[i].match_indices('"').map(|(k, _)| k).collect();
                 if quotes.len() >= 2 {
@@ -333,8 +336,18 @@ fn fuzz_cli_number_and_vector_parsing() {
 /// Inputs the fuzzer (or a hostile user) found, kept so they stay fixed.
 #[test]
 fn regressions() {
+    // A scenario changed after its checks (the fields are public) must not panic the metrics.
+    let mut s = brace::study::Scenario::load(&repo().join("scenarios/paper/sec4.1-braced.toml"), &[]).unwrap();
+    s.file.duration = 1e-320;
+    match brace::study::run(&s) {
+        Err(e) => assert!(e.to_string().contains("metrics need two"), "{e}"),
+        Ok(out) => assert!(out.recorder.len() >= 2, "a summary from {} rows", out.recorder.len()),
+    }
     assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().contains("empty"));
     assert!(brace::units::parse_vector("0,,0,0,0").is_err());
+    // Multi-byte characters before a parse error: the line and column count characters.
+    let e = brace::model::parse_robot_toml("x.toml", "name = \"é\u{1F600}\"\nmass = = 1").unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
     // A range of 10^11 points formed 10^11 strings before the bound.
     assert!(check_cli(&"0..1:99999999999".to_string()).is_err());
     assert!(brace::study::sweep::parse_axis("brace.x=0..1:99999999999").unwrap_err().contains("exceed the bound"));
