@@ -99,12 +99,15 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
     }
     for i in 0..n {
         let f = ic[i].mul_motion(&sw[i]);
-        let mut next = Some(i);
-        while let Some(j) = next {
-            let mij = sw[j].dot(&f);
-            mass[i * ld + j] = mij;
-            mass[j * ld + i] = mij;
-            next = parents[j];
+        // `next`: the next body supporting i, down to the base.
+        let mut next = i;
+        for j in (0..=i).rev() {
+            if j == next {
+                let mij = sw[j].dot(&f);
+                mass[i * ld + j] = mij;
+                mass[j * ld + i] = mij;
+                next = parents[j].unwrap_or(usize::MAX);
+            }
         }
     }
 }
@@ -132,13 +135,16 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
         mass[i * ld + i] = single_dot(&s[i], single[i], &f);
+        // `k`: the last body on the path from i down; its parent is the next to write.
         let mut k = i;
-        while let Some(j) = parents[k] {
-            f = xup[k].inv_apply_force(&f);
-            let mij = single_dot(&s[j], single[j], &f);
-            mass[i * ld + j] = mij;
-            mass[j * ld + i] = mij;
-            k = j;
+        for j in (0..i).rev() {
+            if parents[k] == Some(j) {
+                f = xup[k].inv_apply_force(&f);
+                let mij = single_dot(&s[j], single[j], &f);
+                mass[i * ld + j] = mij;
+                mass[j * ld + i] = mij;
+                k = j;
+            }
         }
     }
 }

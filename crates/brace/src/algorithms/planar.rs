@@ -133,12 +133,16 @@ impl PlanarData {
 /// composed by two products per joint.
 #[inline(always)]
 pub(crate) fn forward_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+    // The previous body's pose, kept in locals: on a chain it is the parent's.
+    let (mut c, mut s) = (1.0, 0.0);
+    let mut p = Vec3::zeros();
     for i in 0..n {
         // The parent's turn (c, s) = the first column of its rotation, and its origin.
-        let (mut c, mut s, mut p) = match model.parents[i] {
-            Some(k) => (data.o_rot[k][(0, 0)], data.o_rot[k][(1, 0)], data.o_pos[k]),
-            None => (1.0, 0.0, Vec3::zeros()),
-        };
+        match model.parents[i] {
+            Some(k) if k + 1 == i => {}
+            Some(k) => (c, s, p) = (data.o_rot[k][(0, 0)], data.o_rot[k][(1, 0)], data.o_pos[k]),
+            None => (c, s, p) = (1.0, 0.0, Vec3::zeros()),
+        }
         let joint = &model.joints[i];
         let (r, e) = (&joint.placement.r, &joint.placement.e);
         p += Vec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z);
@@ -202,15 +206,18 @@ pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
 /// (the world subspace changes at `v x S`).
 #[inline(always)]
 fn velocities(n: usize, parents: &[Option<usize>], pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
+    // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.
+    let (mut v, mut a) = (PMotion::default(), PMotion::default());
     for i in 0..n {
-        let (v, a) = match parents[i] {
-            Some(p) => (pd.v[p], pd.a[p]),
-            None => (PMotion::default(), PMotion::default()),
-        };
+        match parents[i] {
+            Some(p) if p + 1 == i => {}
+            Some(p) => (v, a) = (pd.v[p], pd.a[p]),
+            None => (v, a) = (PMotion::default(), PMotion::default()),
+        }
         let s = &pd.s[i];
         let vj = PMotion { w: s.w * qd[i], vx: s.vx * qd[i], vy: s.vy * qd[i] };
-        let v = v.add_scaled(&vj, 1.0);
-        let mut a = a.add_scaled(&v.cross(&vj), 1.0);
+        v = v.add_scaled(&vj, 1.0);
+        a = a.add_scaled(&v.cross(&vj), 1.0);
         if let Some(qdd) = qdd {
             a = a.add_scaled(s, qdd[i]);
         }
@@ -252,22 +259,43 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     if !data.chain {
         mass.fill(0.0);
     }
-    // Composite inertias add without transforms (world orientation, one reference point).
-    pd.composite[..n].copy_from_slice(&pd.inertia[..n]);
-    // Column i: the composite inertia of body i's subtree times S_i, dotted with S_j for every
-    // j supporting i (the other entries are zero).
-    for i in (0..n).rev() {
-        let composite = pd.composite[i];
-        if let Some(p) = parents[i] {
-            pd.composite[p] = pd.composite[p].add(&composite);
+    // Composite inertias add without transforms (world orientation, one reference point). Body
+    // i + 1's passes to i in a local when i is its parent; other children add into the array.
+    if data.chain {
+        // The same sums with the support of body i known to be 0..=i: no test per entry.
+        let mut composite = PInertia::default();
+        for i in (0..n).rev() {
+            composite = composite.add(&pd.inertia[i]);
+            let f = composite.mul(&pd.s[i]);
+            for j in 0..=i {
+                let mij = pd.s[j].dot(&f);
+                mass[i * ld + j] = mij;
+                mass[j * ld + i] = mij;
+            }
         }
+        return;
+    }
+    pd.composite[..n].fill(PInertia::default());
+    let mut carry = PInertia::default();
+    for i in (0..n).rev() {
+        let composite = pd.inertia[i].add(&carry).add(&pd.composite[i]);
+        carry = PInertia::default();
+        match parents[i] {
+            Some(p) if p + 1 == i => carry = composite,
+            Some(p) => pd.composite[p] = pd.composite[p].add(&composite),
+            None => {}
+        }
+        // Column i: the composite inertia of body i's subtree times S_i, dotted with S_j for
+        // every j supporting i (the other entries are zero). `next` is the next supporting body.
         let f = composite.mul(&pd.s[i]);
-        let mut next = Some(i);
-        while let Some(j) = next {
-            let mij = pd.s[j].dot(&f);
-            mass[i * ld + j] = mij;
-            mass[j * ld + i] = mij;
-            next = parents[j];
+        let mut next = i;
+        for j in (0..=i).rev() {
+            if j == next {
+                let mij = pd.s[j].dot(&f);
+                mass[i * ld + j] = mij;
+                mass[j * ld + i] = mij;
+                next = parents[j].unwrap_or(usize::MAX);
+            }
         }
     }
 }
@@ -282,11 +310,17 @@ fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out:
         let a = PMotion { w: pd.a[i].w, vx: pd.a[i].vx - gx, vy: pd.a[i].vy - gy };
         pd.force[i] = inertia.mul(&a).add(&v.cross_force(&inertia.mul(v)));
     }
+    // The force body i + 1 passes to body i when i is its parent, in a local; other children
+    // add theirs into the parent's entry.
+    let mut carry = PForce::default();
     for i in (0..n).rev() {
-        let f = pd.force[i];
+        let f = pd.force[i].add(&carry);
         out[i] = pd.s[i].dot(&f);
-        if let Some(p) = model.parents[i] {
-            pd.force[p] = pd.force[p].add(&f);
+        carry = PForce::default();
+        match model.parents[i] {
+            Some(p) if p + 1 == i => carry = f,
+            Some(p) => pd.force[p] = pd.force[p].add(&f),
+            None => {}
         }
     }
 }

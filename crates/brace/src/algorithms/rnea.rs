@@ -2,7 +2,7 @@
 
 use super::planar::rnea as planar_rnea;
 use crate::model::{Data, Model};
-use crate::spatial::{single_dot, Motion};
+use crate::spatial::{single_dot, Force, Motion};
 use nalgebra::DVector;
 
 /// Where the body velocities of [`rnea_passes`] come from.
@@ -64,12 +64,21 @@ pub(crate) fn rnea_passes(
         data.a[i] = a;
         data.f[i] = f;
     }
+    // The force body i + 1 passes to body i when i is its parent, in a local; other children
+    // add theirs into the parent's entry.
+    let mut carry = Force::ZERO;
     for i in (0..n).rev() {
-        let f = data.f[i];
+        let f = data.f[i] + carry;
+        data.f[i] = f;
         out[i] = single_dot(&s[i], single[i], &f);
-        if let Some(p) = parents[i] {
-            let up = xup[i].inv_apply_force(&f);
-            data.f[p] += up;
+        carry = Force::ZERO;
+        match parents[i] {
+            Some(p) if p + 1 == i => carry = xup[i].inv_apply_force(&f),
+            Some(p) => {
+                let up = xup[i].inv_apply_force(&f);
+                data.f[p] += up;
+            }
+            None => {}
         }
     }
 }
