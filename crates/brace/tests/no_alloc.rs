@@ -112,3 +112,53 @@ fn the_counter_sees_allocations() {
     let v: Vec<f64> = std::hint::black_box(vec![1.0; 16]);
     assert!(allocations() > before && v.len() == 16);
 }
+
+#[test]
+fn the_algorithms_allocate_nothing_on_a_tree() {
+    use brace::algorithms::*;
+    use brace::contact::{Contact, Surface};
+    // The paper arm with a two-link side arm on link 1 turning out of the plane: a spatial tree.
+    let side = "\n[[links]]\nname = \"side1\"\nparent = \"link1\"\nmass = 0.2\ncom = [0.15, 0.0, 0.0]\n\
+        inertia = [1e-5, 0.0015, 0.0015, 0.0, 0.0, 0.0]\n[links.joint]\nname = \"s1\"\ntype = \"revolute\"\n\
+        axis = [0.0, 1.0, 0.0]\nxyz = [0.25, 0.0, 0.05]\n\n[[links]]\nname = \"side2\"\nparent = \"side1\"\n\
+        mass = 0.1\ncom = [0.1, 0.0, 0.0]\ninertia = [1e-5, 0.0004, 0.0004, 0.0, 0.0, 0.0]\n[links.joint]\n\
+        name = \"s2\"\ntype = \"prismatic\"\naxis = [0.0, 0.6, 0.8]\nxyz = [0.3, 0.0, 0.0]\n";
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/robots/paper-4link.toml");
+    let text = std::fs::read_to_string(path).unwrap() + side;
+    let model = brace::model::parse_robot_toml("tree", &text).unwrap();
+    assert!(!model.is_chain());
+    let n = model.nv();
+    let mut data = brace::Data::new(&model);
+    let elbow = model.point("elbow").unwrap().clone();
+    let contacts = [Contact {
+        name: "elbow".into(),
+        body: elbow.body,
+        point: elbow.position,
+        surface: Surface::table(0.0),
+        law: ContactLaw::Paper,
+        mu: 0.1,
+        slip_eps: 0.01,
+    }];
+    let modes = [Mode::Bilateral];
+    let mut cd = ConstrainedData::new(&model, 1);
+    let q = DVector::from_fn(n, |i, _| 0.3 + 0.1 * i as f64);
+    let qd = DVector::from_fn(n, |i, _| 0.2 - 0.05 * i as f64);
+    let (cur, u) = (DVector::from_element(n, 0.1), DVector::from_element(n, 1.0));
+    let mut out = DVector::zeros(n);
+    let opts = ConstrainedOptions::default();
+    // Once to warm up, then counted.
+    for counted in [false, true] {
+        let before = allocations();
+        update_kinematics(&model, &mut data, &q, &qd);
+        crba(&model, &mut data, &q);
+        mass_matrix_unit_vector(&model, &mut data, &q, MotorInertia::Include);
+        rnea_with_motors(&model, &mut data, &q, &qd, &qd);
+        aba(&model, &mut data, &q, &qd, &u);
+        nonlinear_effects(&model, &mut data, &q, &qd, &mut out);
+        point_jacobian(&model, &mut data, elbow.body, &elbow.position);
+        constrained_dynamics(&model, &mut data, &mut cd, &contacts, &modes, &opts, &q, &qd, &cur, &u).unwrap();
+        if counted {
+            assert_eq!(allocations() - before, 0, "the tree algorithms allocated");
+        }
+    }
+}
