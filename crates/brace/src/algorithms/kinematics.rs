@@ -26,13 +26,18 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     let n = model.nv();
     let (xup, o_rot, o_pos) = (&data.xup[..n], &mut data.o_rot[..n], &mut data.o_pos[..n]);
     let parents = &model.parents[..n];
+    // The previous body's pose, kept in locals: on a chain, the parent's.
+    let (mut rot, mut pos) = (Mat3::identity(), Vec3::zeros());
     for i in 0..n {
-        let (rot, pos) = match parents[i] {
-            Some(p) => (o_rot[p], o_pos[p]),
-            None => (Mat3::identity(), Vec3::zeros()),
-        };
-        o_pos[i] = pos + rot * xup[i].r;
-        o_rot[i] = xup[i].world_rotation(&rot);
+        match parents[i] {
+            Some(p) if p + 1 == i => {}
+            Some(p) => (rot, pos) = (o_rot[p], o_pos[p]),
+            None => (rot, pos) = (Mat3::identity(), Vec3::zeros()),
+        }
+        pos += rot * xup[i].r;
+        rot = xup[i].world_rotation(&rot);
+        o_rot[i] = rot;
+        o_pos[i] = pos;
     }
 }
 
@@ -55,15 +60,19 @@ pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
     let (vel, c, a_bias) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
     let qd = &qd.as_slice()[..n];
     let parents = &model.parents[..n];
+    // The previous body's velocity and bias acceleration in locals: on a chain, the parent's.
+    let (mut v, mut a) = (Motion::ZERO, Motion::ZERO);
     for i in 0..n {
         let vj = s[i].scale(qd[i]);
-        let (vp, ap) = match parents[i] {
-            Some(p) => (vel[p], a_bias[p]),
-            None => (Motion::ZERO, Motion::ZERO),
-        };
-        let v = xup[i].apply_motion(&vp) + vj;
+        match parents[i] {
+            Some(p) if p + 1 == i => {}
+            Some(p) => (v, a) = (vel[p], a_bias[p]),
+            None => (v, a) = (Motion::ZERO, Motion::ZERO),
+        }
+        v = xup[i].apply_motion(&v) + vj;
         let ci = v.cross_motion(&vj);
-        a_bias[i] = xup[i].apply_motion(&ap) + ci;
+        a = xup[i].apply_motion(&a) + ci;
+        a_bias[i] = a;
         vel[i] = v;
         c[i] = ci;
     }
