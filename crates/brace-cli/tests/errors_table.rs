@@ -70,13 +70,16 @@ fn rows(text: &str) -> Vec<Row> {
         .collect()
 }
 
-/// Exit status and the first line of stderr; any further lines must be clap's `--help` pointer.
+/// Exit status and the first line of stderr after a sweep's progress lines; any further lines
+/// must be clap's `--help` pointer.
 fn first_line(root: &Path, command: &str) -> (bool, String, Vec<String>) {
     let args = split_command(command);
     assert_eq!(args[0], "brace", "a command starts with `brace`: {command}");
     let out = Command::new(env!("CARGO_BIN_EXE_brace")).args(&args[1..]).current_dir(root).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr).to_string();
-    let mut lines = err.lines();
+    // A sweep announces its point count ("sweep: N points", and an estimate for a huge one)
+    // before it checks the points: progress, not part of the message.
+    let mut lines = err.lines().skip_while(|l| l.starts_with("sweep: "));
     let first = lines.next().unwrap_or("").to_string();
     let rest: Vec<String> = lines.filter(|l| !l.trim().is_empty() && !l.starts_with("For more information")).map(str::to_string).collect();
     (out.status.success(), first, rest)

@@ -49,7 +49,7 @@ fn options_error(o: &SimOptions) -> String {
 fn a_run_that_would_record_fewer_than_two_rows_is_refused_with_the_fix() {
     for (d, rate) in [(1e-320, 100.0), (0.005, 100.0), (10.0, 0.05)] {
         let m = options_error(&options(Integrator::Rk4 { step: 1e-3 }, d, rate));
-        assert!(m.contains("only the row at t = 0") && m.contains("raise output_rate"), "{m}");
+        assert!(m.contains("only the row at t = 0") && m.contains("lengthen duration"), "{m}");
     }
     // Exactly two rows is enough.
     let (r, rec) = run_with(&options(Integrator::Rk4 { step: 0.01 }, 0.1, 10.0), |_, _, _, u| u.fill(0.0));

@@ -537,9 +537,11 @@ fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
     // Rows at 0, 1/rate, ..., floor(duration * rate)/rate: the metrics need the first and a last.
     let last = (d * rate + 1e-9).floor();
     if last < 1.0 {
+        let fix = if (1.0 / d).is_finite() && 1.0 / d <= 1e6 { format!("raise output_rate to at least {} Hz or lengthen duration", short(1.0 / d)) } else { "lengthen duration".to_string() };
         return Err(SimError::Options(format!(
-            "output_rate = {rate} Hz over duration = {d} s records only the row at t = 0; the metrics need at least two rows: raise output_rate to at least {:.6e} Hz or lengthen duration",
-            1.0 / d
+            "output_rate = {} Hz over duration = {} s records only the row at t = 0 (the run's metrics need two): {fix}",
+            short(rate),
+            short(d)
         )));
     }
     let values = (last + 1.0) * columns as f64;
@@ -564,7 +566,7 @@ fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
 
 /// A number for a message, four significant digits, without an exponent where it reads plainly.
 fn short(x: f64) -> String {
-    if (1e-3..1e6).contains(&x.abs()) { format!("{}", (x * 1e4).floor() / 1e4) } else { format!("{x:.3e}") }
+    if (1e-3..1e6).contains(&x.abs()) || x == 0.0 { format!("{}", (x * 1e4).floor() / 1e4) } else { format!("{x:.3e}") }
 }
 
 /// The shortest time scale of the dynamics (s): the motors' electrical time constants L/R
