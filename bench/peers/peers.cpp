@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -105,6 +106,16 @@ std::vector<Robot> read_input(const char *path) {
     r.link = t.word();
     for (int i = 0; i < 3; ++i) r.point[i] = t.number();
     r.axis = (int)t.number();
+    t.expect("joints");
+    for (int j = 0; j < r.nv; ++j) r.joints.push_back(t.word());
+    t.expect("locked");
+    int nlocked = (int)t.number();
+    for (int j = 0; j < nlocked; ++j) {
+      std::string name = t.word();
+      r.locked.emplace_back(name, t.number());
+    }
+    t.expect("mujoco");
+    r.mujoco = t.number() != 0.0;
     t.expect("states");
     int ns = (int)t.number();
     r.states.resize(ns);
@@ -164,6 +175,18 @@ struct Json {
     }
     s += "]";
   }
+  // Pinocchio's order back to brace's (Robot::perm).
+  void vec(const VectorXd &v, const std::vector<int> &perm) {
+    VectorXd w(v.size());
+    for (size_t k = 0; k < perm.size(); ++k) w[k] = v[perm[k]];
+    vec(w);
+  }
+  void mat(const MatrixXd &m, const std::vector<int> &perm) {
+    MatrixXd w(m.rows(), m.cols());
+    for (size_t k = 0; k < perm.size(); ++k)
+      for (size_t l = 0; l < perm.size(); ++l) w(k, l) = m(perm[k], perm[l]);
+    mat(w);
+  }
   void mat(const MatrixXd &m) {
     s += "[";
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
@@ -219,15 +242,19 @@ struct MuJoCo {
 
 // ---- per robot -------------------------------------------------------------------------------
 
-void run_robot(const Robot &r, int batches, int calls, Json &out) {
-  Pinocchio p(r);
-  MuJoCo mj(r);
+void run_robot(Robot &r, int batches, int calls, Json &out) {
+  Pinocchio p(r);  // from here on r's vectors are in Pinocchio's joint order
   const int n = r.nv, count = (int)r.states.size();
-  // Same joints in the same order on both peers.
-  for (int j = 0; j < n; ++j) {
-    const char *name = mj_id2name(mj.m, mjOBJ_JOINT, j);
-    if (!name || p.model.names[j + 1] != name)
-      fail(r.name + ": joint order differs between Pinocchio and MuJoCo at " + std::to_string(j));
+  const std::vector<int> &perm = r.perm;
+  std::unique_ptr<MuJoCo> mjp;
+  if (r.mujoco) {
+    mjp = std::make_unique<MuJoCo>(r);
+    // Same joints in the same order on both peers.
+    for (int j = 0; j < n; ++j) {
+      const char *name = mj_id2name(mjp->m, mjOBJ_JOINT, j);
+      if (!name || p.model.names[j + 1] != name)
+        fail(r.name + ": joint order differs between Pinocchio and MuJoCo at " + std::to_string(j));
+    }
   }
 
   out.raw("{\"states\":[");
@@ -246,17 +273,22 @@ void run_robot(const Robot &r, int batches, int calls, Json &out) {
     double b_cat = p.bias_acceleration(s, false), b_fk = p.bias_acceleration(s, true);
     bias_diff = std::max(bias_diff, std::abs(b_cat - b_fk) / std::max(std::abs(b_fk), 1e-300));
     out.raw("{\"pinocchio\":{\"mass\":");
-    out.mat(M);
+    out.mat(M, perm);
     out.raw(",\"nle\":");
-    out.vec(nle);
+    out.vec(nle, perm);
     out.raw(",\"qdd\":");
-    out.vec(qdd);
+    out.vec(qdd, perm);
     out.raw(",\"rnea\":");
-    out.vec(tau);
+    out.vec(tau, perm);
     out.raw(",\"qdd_c\":");
-    out.vec(qdd_c);
+    out.vec(qdd_c, perm);
     out.raw(",\"f_n\":");
     out.num(f_n);
+    if (!mjp) {
+      out.raw("},\"mujoco\":null}");
+      continue;
+    }
+    MuJoCo &mj = *mjp;
     // MuJoCo: M + armature, qfrc_bias, qacc with qfrc_applied = tau and dof_damping.
     mj.forward(s, s.tau);
     MatrixXd Mj(n, n);
@@ -268,11 +300,11 @@ void run_robot(const Robot &r, int batches, int calls, Json &out) {
     }
     if (mj.d->nefc != 0) fail(r.name + ": MuJoCo has active constraints (joint limits?) on state " + std::to_string(k));
     out.raw("},\"mujoco\":{\"mass\":");
-    out.mat(Mj);
+    out.mat(Mj, perm);
     out.raw(",\"nle\":");
-    out.vec(Eigen::Map<VectorXd>(mj.d->qfrc_bias, n));
+    out.vec(Eigen::Map<VectorXd>(mj.d->qfrc_bias, n), perm);
     out.raw(",\"qdd\":");
-    out.vec(Eigen::Map<VectorXd>(mj.d->qacc, n));
+    out.vec(Eigen::Map<VectorXd>(mj.d->qacc, n), perm);
     out.raw("}}");
   }
   out.raw("],\"frame_bias_cat_vs_fk\":");
@@ -320,19 +352,23 @@ void run_robot(const Robot &r, int batches, int calls, Json &out) {
     escape(p.constrained_literal(*s).data());
     escape(p.data.lambda_c.data());
   }));
-  double t_fwd = report("mujoco", "forward", time_op(batches, calls, count, [&](int k) {
-    const State *s = &st[k];
-    escape(s);
-    mj.forward(*s, s->tau_c);
-    escape(mj.d->qacc);
-  }));
-  double t_step = report("mujoco", "step_rk4", time_op(batches, calls, count, [&](int k) {
-    const State *s = &st[k];
-    escape(s);
-    mj.step(*s, s->tau_c);
-    escape(mj.d->qpos);
-    escape(mj.d->qvel);
-  }));
+  double t_fwd = 0, t_step = 0;
+  if (mjp) {
+    MuJoCo &mj = *mjp;
+    t_fwd = report("mujoco", "forward", time_op(batches, calls, count, [&](int k) {
+      const State *s = &st[k];
+      escape(s);
+      mj.forward(*s, s->tau_c);
+      escape(mj.d->qacc);
+    }));
+    t_step = report("mujoco", "step_rk4", time_op(batches, calls, count, [&](int k) {
+      const State *s = &st[k];
+      escape(s);
+      mj.step(*s, s->tau_c);
+      escape(mj.d->qpos);
+      escape(mj.d->qvel);
+    }));
+  }
   out.raw(",\"timings\":{\"pinocchio\":{\"rnea\":");
   out.num(t_rnea);
   out.raw(",\"crba\":");
@@ -341,11 +377,15 @@ void run_robot(const Robot &r, int batches, int calls, Json &out) {
   out.num(t_aba);
   out.raw(",\"constrained\":");
   out.num(t_con);
-  out.raw("},\"mujoco\":{\"forward\":");
-  out.num(t_fwd);
-  out.raw(",\"step_rk4\":");
-  out.num(t_step);
-  out.raw("}},\"extra_timings\":{\"constrained with an explicit forwardKinematics(q, v, 0) for the bias\":");
+  out.raw("}");
+  if (mjp) {
+    out.raw(",\"mujoco\":{\"forward\":");
+    out.num(t_fwd);
+    out.raw(",\"step_rk4\":");
+    out.num(t_step);
+    out.raw("}");
+  }
+  out.raw("},\"extra_timings\":{\"constrained with an explicit forwardKinematics(q, v, 0) for the bias\":");
   out.num(t_con_fk);
   out.raw(",\"constrained as the issue's literal recipe (+ forwardKinematics, forwardDynamics(q, v, ...) reruns computeAllTerms)\":");
   out.num(t_con_lit);

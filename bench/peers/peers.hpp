@@ -22,6 +22,14 @@ struct State {
 struct Robot {
   std::string name, urdf, link;
   int nv = 0, axis = 1;
+  // brace's joints in brace's order; Pinocchio numbers a tree's joints its own way. The input's
+  // vectors (J_m, damping, the states) come in brace's order and the Pinocchio constructor
+  // permutes them into Pinocchio's: perm[k] is the velocity index of brace's joint k.
+  std::vector<std::string> joints;
+  std::vector<int> perm;
+  // Joints locked at a value (Panda's fingers): Pinocchio's buildReducedModel, brace's sidecar.
+  std::vector<std::pair<std::string, double>> locked;
+  bool mujoco = true;  // MuJoCo cannot load URDFs whose meshes are missing (example-robot-data)
   double gravity[3] = {0, 0, 0}, baumgarte = 0, rk4_step = 0.01;
   Eigen::Vector3d point;
   VectorXd armature, damping;
@@ -41,7 +49,8 @@ struct Pinocchio {
   Eigen::Matrix<double, 1, Eigen::Dynamic> Jrow;
   Eigen::Matrix<double, 1, 1> gamma;
 
-  explicit Pinocchio(const Robot &robot);  // peers_model.cpp
+  // peers_model.cpp. Fills robot.perm and permutes robot's vectors into Pinocchio's order.
+  explicit Pinocchio(Robot &robot);
 
   // peers_rnea.cpp, peers_crba.cpp, peers_aba.cpp
   // RNEA with the motors: M qdd + h + g + J_m qdd (model.armature) + (D + D_m) qd.

@@ -16,6 +16,7 @@ import math
 import os
 import platform
 import sys
+import xml.etree.ElementTree as ET
 
 import numpy as np
 
@@ -36,14 +37,60 @@ ROBOTS = {
         "urdf": "scenarios/robots/arm7.urdf",
         "contact": {"link": "link7", "point": [0.1, 0.0, 0.05], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
     },
+    # Robots of the PyPI package example-robot-data (installed into the venv by run.sh, ROBOTS_DIR
+    # below): a point of the forearm or wrist link on the plane z = const through its position at
+    # each state. MuJoCo cannot load these URDFs without their meshes, so only brace and
+    # Pinocchio. Mimic joints read as independent joints, as Pinocchio does.
+    "ur5": {
+        "erd_urdf": "ur_description/urdf/ur5_robot.urdf",
+        "sidecar_text": 'mimic = "independent"\n',
+        "contact": {"link": "forearm_link", "point": [0.2, 0.0, 0.0], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
+    },
+    # Panda with its two finger joints locked (brace: the sidecar's `locked`; Pinocchio:
+    # buildReducedModel at the same values), 7 DoF.
+    "panda": {
+        "erd_urdf": "panda_description/urdf/panda.urdf",
+        "sidecar_text": 'mimic = "independent"\nlocked = { panda_finger_joint1 = 0.02, panda_finger_joint2 = 0.02 }\n',
+        "contact": {"link": "panda_link7", "point": [0.0, 0.0, 0.1], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
+    },
+    # Talos, the full humanoid on a fixed base: 44 joints in a tree (legs, torso, arms, grippers, head).
+    "talos": {
+        "erd_urdf": "talos_data/robots/talos_full_v2.urdf",
+        "sidecar_text": 'mimic = "independent"\n',
+        "contact": {"link": "arm_left_5_link", "point": [0.0, 0.0, -0.1], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
+    },
 }
+
+
+def movable_joints(urdf, sidecar_text):
+    """The number of joints brace and Pinocchio move: the URDF's non-fixed joints less the locked."""
+    kinds = {"revolute", "continuous", "prismatic"}
+    joints = [j.get("name") for j in ET.parse(urdf).getroot().iter("joint") if j.get("type") in kinds]
+    locked = 0
+    for line in sidecar_text.splitlines():
+        if line.strip().startswith("locked"):
+            locked = line.count("=") - 1
+    return len(joints) - locked
 
 
 def cmd_states(args):
     rng = np.random.default_rng(SEED)
     robots = {}
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     for name, spec in ROBOTS.items():
-        n = 4 if name == "paper-4link" else 7
+        spec = dict(spec)
+        if "erd_urdf" in spec:
+            spec["urdf"] = os.path.join(os.path.abspath(args.robots_dir), spec.pop("erd_urdf"))
+            if not os.path.isfile(spec["urdf"]):
+                sys.exit(f"peers: {name}: {spec['urdf']} not found (is example-robot-data installed in the venv?)")
+            # The sidecar goes into the build directory beside states.json (the package's
+            # directory is not ours to write in).
+            spec["sidecar"] = os.path.join(os.path.dirname(os.path.abspath(args.out)), f"{name}.sidecar.toml")
+            with open(spec["sidecar"], "w") as f:
+                f.write(spec["sidecar_text"])
+            spec["mujoco"] = False
+        n = movable_joints(os.path.join(args.root, spec["urdf"]), spec.get("sidecar_text", ""))
+        spec.pop("sidecar_text", None)
         states = []
         for _ in range(N_STATES):
             q = rng.uniform(-3.0, 3.0, n)
@@ -64,7 +111,7 @@ def cmd_states(args):
                     "u": rng.uniform(-6.0, 6.0, n).tolist(),
                 }
             )
-        robots[name] = dict(spec, states=states)
+        robots[name] = dict(spec, nv=n, states=states)
     out = {"root": os.path.abspath(args.root), "seed": SEED, "robots": robots}
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
@@ -98,6 +145,9 @@ def cmd_peer_input(args):
             f"baumgarte {b['baumgarte']!r}",
             f"rk4_step {b['rk4_step']!r}",
             f"contact {c['link']} {fmt(c['point'])} {axis[0]}",
+            f"joints {' '.join(b['joints'])}",
+            f"locked {len(b['locked'])} " + " ".join(f"{j} {float(v)!r}" for j, v in b["locked"]),
+            f"mujoco {1 if spec.get('mujoco', True) else 0}",
             f"states {len(spec['states'])}",
         ]
         for s, r in zip(spec["states"], b["states"]):
@@ -137,6 +187,8 @@ def compute_checks(brace, peers):
         pairs = {}
         for k, (bs, ps) in enumerate(zip(b["states"], p["states"])):
             pin, mj = ps["pinocchio"], ps["mujoco"]
+            if mj is None:  # no MuJoCo for this robot (example-robot-data's URDFs need their meshes)
+                mj = {"mass": None, "nle": None, "qdd": None}
             entries = [
                 ("M + J_m", "brace-pinocchio", bs["mass"], pin["mass"], TOL_UNCONSTRAINED),
                 ("M + J_m", "brace-mujoco", bs["mass"], mj["mass"], TOL_UNCONSTRAINED),
@@ -151,6 +203,8 @@ def compute_checks(brace, peers):
                 ("constrained qdd", "brace-pinocchio", bs["qdd_c"], pin["qdd_c"], TOL_CONSTRAINED),
                 ("constrained f_n", "brace-pinocchio", [bs["f_n"]], [pin["f_n"]], TOL_CONSTRAINED),
             ]
+            if ps["mujoco"] is None:
+                entries = [e for e in entries if "mujoco" not in e[1]]
             for what, pair, x, ref, tol in entries:
                 d = rel_diff(x, ref)
                 key = (what, pair)
@@ -208,13 +262,16 @@ def cmd_report(args):
     rows, rounds = [], []
     for name in ROBOTS:
         for op, peer, brace_op in OPS:
+            if peer not in peerss[0]["robots"][name]["timings"]:
+                continue
             b = [br["robots"][name]["timings"][brace_op] for br in braces]
             p = [pr["robots"][name]["timings"][peer][op] for pr in peerss]
             rows.append({"op": op, "robot": name, "peer": peer, "brace_ns": min(b), "peer_ns": min(p)})
             rounds.append({"op": op, "robot": name, "peer": peer, "brace_ns": b, "peer_ns": p})
     order = {"pinocchio": 0, "mujoco": 1}
     ops = [o for o, _, _ in OPS]
-    key = lambda r: (order[r["peer"]], ops.index(r["op"]), r["robot"] != "paper-4link")
+    robots = list(ROBOTS)
+    key = lambda r: (order[r["peer"]], ops.index(r["op"]), robots.index(r["robot"]))
     rows.sort(key=key)
     rounds.sort(key=key)
     n = len(braces)
@@ -277,6 +334,7 @@ def main():
     sub = ap.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("states")
     s.add_argument("--root", required=True)
+    s.add_argument("--robots-dir", required=True, help="example-robot-data's robots directory")
     s.add_argument("--out", required=True)
     s = sub.add_parser("peer-input")
     s.add_argument("--states", required=True)

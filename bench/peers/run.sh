@@ -5,7 +5,7 @@
 #
 # 1. bench/peers/.venv: Pinocchio (PyPI `pin`, C++ headers and libraries in cmeel.prefix),
 #    Eigen and urdfdom's headers (PyPI `cmeel-eigen`, `cmeel-urdfdom-headers`; the runtime wheels ship
-#    none) and MuJoCo (PyPI `mujoco`: libmujoco.so and
+#    none), the URDFs of ur5, panda and talos (PyPI `example-robot-data`) and MuJoCo (PyPI `mujoco`: libmujoco.so and
 #    mujoco/include). Created once; reused while the pinned versions are installed.
 # 2. bench/peers/build/peers: peers.cpp (+ peers_{model,rnea,crba,aba,contact}.cpp), g++ -O3 -march=native;
 #    rebuilt only when a source or this script is newer than the binary.
@@ -28,6 +28,7 @@ PIN_VERSION=4.1.0
 MUJOCO_VERSION=4.0.1
 EIGEN_VERSION=3.4.1
 URDF_HEADERS_VERSION=3.0.0
+ERD_VERSION=6.0.0  # example-robot-data: the URDFs of ur5, panda, talos (no copies in this repository)
 BATCHES=50
 CALLS=2000
 ROUNDS=3
@@ -42,7 +43,7 @@ stamp() { printf '[peers %6.1fs] %s\n' "$(echo "$(date +%s.%N) - $t_start" | bc)
 
 # ---- 1. the venv ---------------------------------------------------------------------------
 PY="$VENV/bin/python"
-want="pin==$PIN_VERSION mujoco==$MUJOCO_VERSION cmeel-eigen==$EIGEN_VERSION cmeel-urdfdom-headers==$URDF_HEADERS_VERSION"
+want="pin==$PIN_VERSION mujoco==$MUJOCO_VERSION cmeel-eigen==$EIGEN_VERSION cmeel-urdfdom-headers==$URDF_HEADERS_VERSION example-robot-data==$ERD_VERSION"
 if [[ -x "$PY" ]] && [[ "$(cat "$VENV/.peers-installed" 2>/dev/null)" == "$want" ]]; then
   stamp "reusing $VENV ($want)"
 else
@@ -62,7 +63,7 @@ CMEEL="$SITE/cmeel.prefix"
 MJDIR="$SITE/mujoco"
 for f in "$CMEEL/include/pinocchio/config.hpp" "$CMEEL/include/eigen3/Eigen/Core" "$CMEEL/include/urdfdom_headers/urdf_model/model.h" \
          "$CMEEL/include/boost/version.hpp" "$CMEEL/lib/libpinocchio_parsers.so" "$MJDIR/include/mujoco/mujoco.h" \
-         "$MJDIR/libmujoco.so.$MUJOCO_VERSION"; do
+         "$MJDIR/libmujoco.so.$MUJOCO_VERSION" "$CMEEL/share/example-robot-data/robots/talos_data/robots/talos_full_v2.urdf"; do
   [[ -e "$f" ]] || { echo "peers: expected $f inside the venv's wheels, not found" >&2; exit 1; }
 done
 
@@ -125,7 +126,7 @@ if [[ -n "$(git -C "$ROOT" status --porcelain -- crates 2>/dev/null)" ]]; then C
 LOAD_BEFORE="$(cut -d' ' -f1-3 /proc/loadavg)"
 
 stamp "writing the shared states"
-"$PY" "$HERE/peers.py" states --root "$ROOT" --out "$BUILD/states.json"
+"$PY" "$HERE/peers.py" states --root "$ROOT" --robots-dir "$CMEEL/share/example-robot-data/robots" --out "$BUILD/states.json"
 
 stamp "correctness: brace, Pinocchio and MuJoCo on the same states"
 (cd "$ROOT" && cargo bench --quiet -p brace --bench peers -- --states "$BUILD/states.json" --out "$BUILD/brace.check.json" --batches 0)

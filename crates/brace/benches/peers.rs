@@ -101,7 +101,11 @@ fn time_op(batches: usize, calls: usize, count: usize, mut f: impl FnMut(usize))
 
 fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize) -> Value {
     let urdf = root.join(spec["urdf"].as_str().expect("urdf"));
-    let model: Model = brace::model::load_robot(&urdf).unwrap_or_else(|e| panic!("{}: {e}", urdf.display()));
+    // A robot from an installed package (example-robot-data) gets its sidecar from the build
+    // directory (`spec.sidecar`); the repository's robots have theirs beside the URDF.
+    let sidecar = spec["sidecar"].as_str().map(PathBuf::from);
+    let model: Model = brace::model::load_robot_with_sidecar(&urdf, sidecar.as_deref())
+        .unwrap_or_else(|e| panic!("{}: {e}", urdf.display()));
     let n = model.nv();
     let states: Vec<State> = spec["states"]
         .as_array()
@@ -306,6 +310,8 @@ fn robot_json(
     json!({
         "urdf": urdf.display().to_string(),
         "nv": n,
+        "joints": model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
+        "locked": model.locked.iter().map(|(j, v)| json!([j, v])).collect::<Vec<_>>(),
         "gravity": [model.gravity.x, model.gravity.y, model.gravity.z],
         "armature": to_json(&model.jm),
         "damping": to_json(&model.damping_total),
