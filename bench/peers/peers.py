@@ -6,7 +6,7 @@
     peers.py check       --brace brace.json --peers peers.json      (exit 1 on a mismatch)
     peers.py report      --brace brace.*.json --peers peers.*.json --commit C --load L --out results.json
 
-Only the standard library and numpy (for the random states).
+Only the standard library (tomllib: Python >= 3.11) and numpy (for the random states).
 """
 
 import argparse
@@ -16,6 +16,7 @@ import math
 import os
 import platform
 import sys
+import tomllib
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -66,11 +67,8 @@ def movable_joints(urdf, sidecar_text):
     """The number of joints brace and Pinocchio move: the URDF's non-fixed joints less the locked."""
     kinds = {"revolute", "continuous", "prismatic"}
     joints = [j.get("name") for j in ET.parse(urdf).getroot().iter("joint") if j.get("type") in kinds]
-    locked = 0
-    for line in sidecar_text.splitlines():
-        if line.strip().startswith("locked"):
-            locked = line.count("=") - 1
-    return len(joints) - locked
+    locked = tomllib.loads(sidecar_text).get("locked", {})
+    return len(joints) - len([j for j in joints if j in locked])
 
 
 def cmd_states(args):
