@@ -146,7 +146,6 @@ fn check_file(file: &str) {
         }
         // Against the tight reference: at RK4 step ends the integrator's own error, and between
         // them the dense output within a small multiple of it; adaptive rows within tolerance.
-        let fast_rate = *fast_rate;
         let mut at_ends = [0.0f64; 3];
         let mut inside = [0.0f64; 3];
         for row in 0..fast.len() {
