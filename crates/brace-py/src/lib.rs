@@ -551,21 +551,7 @@ fn optimize<'py>(
     pareto_points: usize,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut vars: Vec<Var> = Vec::new();
-    for (k, v) in vary.iter() {
-        let key: String = k.extract().map_err(|_| PyValueError::new_err("vary's keys must be dotted-key strings, like \"brace.x\""))?;
-        let bounds: Vec<Bound<'_, PyAny>> = v
-            .try_iter()
-            .and_then(|it| it.collect::<PyResult<Vec<_>>>())
-            .ok()
-            .filter(|b| b.len() == 2 && !v.is_instance_of::<PyString>())
-            .ok_or_else(|| PyValueError::new_err(format!("vary[{key:?}] must be a pair (lo, hi)")))?;
-        let (lo, hi) = (value_text(&bounds[0])?, value_text(&bounds[1])?);
-        vars.push(parse_var(&format!("{key}={lo}..{hi}")).map_err(PyValueError::new_err)?);
-    }
-    if vars.is_empty() {
-        return Err(PyValueError::new_err("nothing to vary: give at least one {key: (lo, hi)}"));
-    }
+    let vars = vars_of(vary)?;
     let objective = Objective::parse(objective).map_err(PyValueError::new_err)?;
     if pareto && vars.len() != 1 {
         return Err(PyValueError::new_err("pareto maps the front over one vary variable"));
