@@ -99,24 +99,13 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
     }
     for i in 0..n {
         let f = ic[i].mul_motion(&sw[i]);
-        if data.chain {
-            // Bodies 0..=i support i: no test per entry.
-            for j in 0..=i {
-                let mij = sw[j].dot(&f);
-                mass[i * ld + j] = mij;
-                mass[j * ld + i] = mij;
-            }
-            continue;
-        }
-        // `next`: the next body supporting i, down to the base.
-        let mut next = i;
-        for j in (0..=i).rev() {
-            if j == next {
-                let mij = sw[j].dot(&f);
-                mass[i * ld + j] = mij;
-                mass[j * ld + i] = mij;
-                next = parents[j].unwrap_or(usize::MAX);
-            }
+        // The bodies supporting i, walking down the parents to the base.
+        let mut support = Some(i);
+        while let Some(j) = support {
+            let mij = sw[j].dot(&f);
+            mass[i * ld + j] = mij;
+            mass[j * ld + i] = mij;
+            support = parents[j];
         }
     }
 }
@@ -144,25 +133,14 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
         mass[i * ld + i] = single_dot(&s[i], single[i], &f);
-        if data.chain {
-            for j in (0..i).rev() {
-                f = xup[j + 1].inv_apply_force(&f);
-                let mij = single_dot(&s[j], single[j], &f);
-                mass[i * ld + j] = mij;
-                mass[j * ld + i] = mij;
-            }
-            continue;
-        }
-        // `k`: the last body on the path from i down; its parent is the next to write.
+        // Down the parents from i: the force moves into each supporting body's frame in turn.
         let mut k = i;
-        for j in (0..i).rev() {
-            if parents[k] == Some(j) {
-                f = xup[k].inv_apply_force(&f);
-                let mij = single_dot(&s[j], single[j], &f);
-                mass[i * ld + j] = mij;
-                mass[j * ld + i] = mij;
-                k = j;
-            }
+        while let Some(j) = parents[k] {
+            f = xup[k].inv_apply_force(&f);
+            let mij = single_dot(&s[j], single[j], &f);
+            mass[i * ld + j] = mij;
+            mass[j * ld + i] = mij;
+            k = j;
         }
     }
 }

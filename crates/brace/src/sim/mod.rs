@@ -337,7 +337,8 @@ pub fn simulate<C: Controller>(
     i0: &DVector<f64>,
     recorder: &mut Recorder,
 ) -> Result<(DVector<f64>, RunStats), SimError> {
-    let n_out = check_options(opts, recorder::columns(sys).len())?;
+    let columns = recorder::columns(sys);
+    let n_out = check_options(opts, columns.len())?;
     let l = sys.layout;
     let dim = l.len();
     let mut y = DVector::zeros(dim);
@@ -362,7 +363,7 @@ pub fn simulate<C: Controller>(
     sys.events(&mut run.g_prev);
     track_gap(sys, &mut stats);
     let mut next_out = 0usize;
-    recorder.start(sys, n_out + 1);
+    recorder.start(columns, n_out + 1);
     let mut h = match opts.integrator {
         Integrator::Rk4 { step } => step,
         Integrator::DormandPrince { max_step, .. } => max_step.min(1e-3),

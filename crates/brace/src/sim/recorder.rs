@@ -38,9 +38,10 @@ impl Recorder {
         Some(self.data.iter().skip(k).step_by(w).copied().collect())
     }
 
-    /// Start a run of `rows` rows (checked against the recorder's bound by the caller).
-    pub(super) fn start<C: Controller>(&mut self, sys: &System<'_, C>, rows: usize) {
-        self.columns = columns(sys);
+    /// Start a run of `rows` rows of these columns (checked against the recorder's bound by the
+    /// caller).
+    pub(super) fn start(&mut self, columns: Vec<String>, rows: usize) {
+        self.columns = columns;
         self.data.clear();
         self.data.reserve(rows * self.columns.len());
     }

@@ -312,6 +312,11 @@ pub fn check_box(scenario: &Path, base: &[(String, String)], vars: &[Var]) -> Re
     })
 }
 
+/// The `(lo, hi)` box of the variables.
+fn var_bounds(vars: &[Var]) -> Vec<(f64, f64)> {
+    vars.iter().map(|v| (v.lo, v.hi)).collect()
+}
+
 /// Optimise `objective` over `vars` for the scenario file.
 pub fn optimize_scenario(
     scenario: &Path,
@@ -327,15 +332,13 @@ pub fn optimize_scenario(
 /// The sweep axes of [`optimize_scenario`]'s grid: every variable's nodes written as the
 /// optimiser writes its overrides (`{:?}`), so a sweep of them runs the grid's very scenarios.
 pub fn grid_axes(vars: &[Var], grid: usize) -> Vec<Axis> {
-    let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
-    let (nodes, _) = grid_points(&bounds, grid);
+    let (nodes, _) = grid_points(&var_bounds(vars), grid);
     vars.iter().zip(nodes).map(|(v, n)| Axis::from_sorted(&v.key, n.iter().map(|x| format!("{x:?}")).collect())).collect()
 }
 
 /// The costs of the grid of [`grid_points`] from the rows of a sweep of [`grid_axes`] (any order).
 pub fn grid_costs(vars: &[Var], grid: usize, objective: &Objective, rows: &[Row]) -> Result<Vec<f64>, String> {
-    let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
-    let (_, points) = grid_points(&bounds, grid);
+    let (_, points) = grid_points(&var_bounds(vars), grid);
     let by_params: std::collections::HashMap<Vec<String>, &Row> = rows.iter().map(|r| (r.params.iter().map(|p| p.1.clone()).collect(), r)).collect();
     points
         .iter()
@@ -363,8 +366,7 @@ pub fn optimize_scenario_with_grid(
         let out = run(&s).map_err(|e| e.to_string())?;
         Ok(objective.cost(&out.summary))
     };
-    let bounds: Vec<(f64, f64)> = vars.iter().map(|v| (v.lo, v.hi)).collect();
-    let m = minimize_with_grid(&f, &bounds, grid, tol, costs)?;
+    let m = minimize_with_grid(&f, &var_bounds(vars), grid, tol, costs)?;
     let s = Scenario::load(scenario, &overrides_for(base, vars, &m.x)).map_err(|e| e.to_string())?;
     let summary = run(&s).map_err(|e| e.to_string())?.summary;
     let sign = if objective.maximises() { -1.0 } else { 1.0 };
