@@ -7,6 +7,7 @@
 //! parent's frame by the joint's fixed `placement`.
 
 mod file;
+mod lock;
 mod urdf;
 
 pub use file::{load_robot, load_robot_with_sidecar, parse_robot_toml};

@@ -30,6 +30,10 @@ pub struct ScenarioFile {
     pub description: Option<String>,
     /// Robot file, relative to the scenario file.
     pub robot: String,
+    /// Joints of the robot held at a value (rad or m, `"0.25pi"` allowed) and merged into their
+    /// parents, as a sidecar's `locked` (a Panda with its fingers closed is a 7-DoF arm).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub locked: std::collections::BTreeMap<String, Num>,
     /// Simulated time (s).
     pub duration: f64,
     /// Recorder rate (Hz).
@@ -286,6 +290,11 @@ impl Scenario {
         }
         let robot_path = dir.join(&file.robot);
         let model = crate::model::load_robot(&robot_path).map_err(|e| err(format!("robot: {e}")))?;
+        let locked: Vec<(String, f64)> = file.locked.iter().map(|(k, v)| (k.clone(), v.0)).collect();
+        let model = model.lock(&robot_path.display().to_string(), &locked).map_err(|e| match e {
+            crate::model::ModelError::Invalid { field, reason, .. } => err(format!("{field} {reason}")),
+            other => err(format!("robot: {other}")),
+        })?;
         let n = model.nv();
         let kp = file.controller.kp.expand(n, "controller.kp").map_err(err)?;
         let kd = file.controller.kd.expand(n, "controller.kd").map_err(err)?;

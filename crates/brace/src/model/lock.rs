@@ -1,0 +1,106 @@
+//! Locking joints of a model: a joint held at a value becomes part of its parent body, as
+//! Pinocchio's reduced models (`buildReducedModel`) do. What the joint carries (its body, the
+//! bodies below it, their named points) rides on the parent from then on.
+
+use super::{Body, Joint, Model, ModelError, Point};
+use crate::spatial::{skew, Inertia, Transform};
+
+impl Model {
+    /// This model with the joints named in `locked` held at the given values (rad or m) and
+    /// merged into their parents. The locked body's frame stays a named point of the body that
+    /// carries it (its name), so it can still be braced or tracked. `path` labels errors; each
+    /// names `locked.JOINT`. Without locked joints the model is returned as it is.
+    pub fn lock(&self, path: &str, locked: &[(String, f64)]) -> Result<Model, ModelError> {
+        let bad = |field: String, reason: String| ModelError::Invalid { path: path.to_string(), field, reason };
+        let mut value: Vec<Option<f64>> = vec![None; self.nv()];
+        for (name, v) in locked {
+            let field = format!("locked.{name}");
+            let Some(i) = self.joints.iter().position(|j| &j.name == name) else {
+                let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
+                return Err(bad(field, format!("names no joint of the robot (its joints: {})", names.join(", "))));
+            };
+            if !v.is_finite() {
+                return Err(bad(field, format!("= {v} is not finite")));
+            }
+            value[i] = Some(*v);
+        }
+        if value.iter().all(Option::is_none) {
+            return Ok(self.clone());
+        }
+        if value.iter().all(Option::is_some) {
+            return Err(bad("locked".into(), "locks every joint of the robot: nothing is left to simulate".into()));
+        }
+
+        // Per old body: the new body that carries it (None: the fixed base) and the transform
+        // from that body's frame to the old body's frame.
+        let mut frame: Vec<(Option<usize>, Transform)> = Vec::with_capacity(self.nv());
+        let mut spatial: Vec<Inertia> = Vec::new();
+        let mut merged_into: Vec<bool> = Vec::new();
+        let mut bodies: Vec<Body> = Vec::new();
+        let mut joints: Vec<Joint> = Vec::new();
+        let mut parents = Vec::new();
+        let mut motors = Vec::new();
+        let mut infos = Vec::new();
+        let mut frame_points: Vec<Point> = Vec::new();
+        for (i, j) in self.joints.iter().enumerate() {
+            let (body, to_parent) = match self.parents[i] {
+                Some(p) => frame[p],
+                None => (None, Transform::IDENTITY),
+            };
+            // The carrying body's frame to this joint's frame.
+            let to_joint = j.placement.compose(&to_parent);
+            match value[i] {
+                None => {
+                    joints.push(Joint { placement: to_joint, ..j.clone() });
+                    parents.push(body);
+                    motors.push(self.motors[i]);
+                    infos.push(self.joint_info[i].clone());
+                    spatial.push(self.bodies[i].inertia);
+                    merged_into.push(false);
+                    bodies.push(self.bodies[i].clone());
+                    frame.push((Some(bodies.len() - 1), Transform::IDENTITY));
+                }
+                Some(q) => {
+                    let to_body = j.joint_transform(q).compose(&to_joint);
+                    if let Some(b) = body {
+                        spatial[b] = spatial[b] + to_body.inv_apply_inertia(&self.bodies[i].inertia);
+                        merged_into[b] = true;
+                        frame_points.push(Point { name: self.bodies[i].name.clone(), body: b, position: to_body.r });
+                    }
+                    frame.push((body, to_body));
+                }
+            }
+        }
+        // Bodies that received others: mass, centre of mass and inertia from the summed spatial
+        // inertia. The others keep theirs bit for bit.
+        for (b, s) in bodies.iter_mut().zip(&spatial).zip(&merged_into).filter(|(_, m)| **m).map(|(x, _)| x) {
+            let m = s.m;
+            let c = if m > 0.0 { s.h / m } else { crate::spatial::Vec3::zeros() };
+            let cx = skew(&c);
+            let ic = s.i_o + cx * cx * m;
+            let ic = (ic + ic.transpose()) * 0.5;
+            *b = Body { name: b.name.clone(), mass: m, com: c, inertia_com: ic, inertia: Inertia::from_com(m, c, ic) };
+        }
+        // Named points move with their bodies; those on a body locked to the base are dropped
+        // (nothing moves them).
+        let mut points: Vec<Point> = Vec::new();
+        for p in &self.points {
+            if let (Some(b), x) = frame[p.body] {
+                points.push(Point { name: p.name.clone(), body: b, position: x.r + x.e.tr_mul(&p.position) });
+            }
+        }
+        for p in frame_points {
+            if !points.iter().any(|q| q.name == p.name) {
+                points.push(p);
+            }
+        }
+        let mut model = Model::assemble(path, self.name.clone(), bodies, joints, parents, motors, self.gravity, points, false)?;
+        model.joint_info = infos;
+        model.warnings = self.warnings.clone();
+        let mut all = self.locked.clone();
+        all.extend(locked.iter().cloned());
+        all.sort_by(|a, b| a.0.cmp(&b.0));
+        model.locked = all;
+        Ok(model)
+    }
+}
