@@ -2,18 +2,29 @@
 //! the viscous friction `D + D_m` of paper Eq (19):
 //! `(M + J_m) qdd = tau - h - g - (D + D_m) qd`.
 
-use crate::model::{Data, Model};
+use crate::model::{Chain, Data, Model, Topology, Tree};
 use crate::spatial::{ArticulatedInertia, Motion};
 use nalgebra::DVector;
 
 /// Joint accelerations of the whole model (links, rotor inertia, damping) into `data.qdd`.
 pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> &'a DVector<f64> {
     super::kinematics::joint_transforms(model, data, q);
+    if data.chain {
+        passes(Chain, model, data, qd, tau);
+    } else {
+        passes(Tree(&model.parents), model, data, qd, tau);
+    }
+    &data.qdd
+}
+
+/// The three passes over the joint transforms in `data`: velocities out, articulated inertias
+/// in, accelerations out.
+#[inline(always)]
+fn passes<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64>, tau: &DVector<f64>) {
     let n = model.nv();
-    let parents = &model.parents[..n];
     for i in 0..n {
         let vj = data.s[i].scale(qd[i]);
-        let v = match parents[i] {
+        let v = match topo.parent(i) {
             None => vj,
             Some(p) => data.xup[i].apply_motion(&data.v[p]) + vj,
         };
@@ -30,7 +41,7 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector
         data.u_vec[i] = u_vec;
         data.d[i] = d;
         data.u[i] = u;
-        if let Some(p) = parents[i] {
+        if let Some(p) = topo.parent(i) {
             let dinv = 1.0 / d;
             let mut ia = data.ia[i];
             ia.sub_outer(&u_vec, dinv);
@@ -42,7 +53,7 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector
     }
     let a0 = Motion::new(Default::default(), -model.gravity);
     for i in 0..n {
-        let a_parent = match parents[i] {
+        let a_parent = match topo.parent(i) {
             None => a0,
             Some(p) => data.a[p],
         };
@@ -51,5 +62,4 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector
         data.qdd[i] = qdd;
         data.a[i] = a + data.s[i].scale(qdd);
     }
-    &data.qdd
 }

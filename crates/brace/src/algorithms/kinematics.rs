@@ -2,7 +2,7 @@
 //! `J-dot q-dot` of any point fixed on a body.
 
 use super::planar::update_kinematics as planar_update;
-use crate::model::{Data, Model};
+use crate::model::{Chain, Data, Model, Topology, Tree};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::{DVector, Matrix3xX};
 
@@ -23,13 +23,22 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
 /// Joint transforms `X_up` and world placements of every body.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     joint_transforms(model, data, q);
+    if data.chain {
+        world_poses(Chain, model, data)
+    } else {
+        world_poses(Tree(&model.parents), model, data)
+    }
+}
+
+/// World placements from the joint transforms in `data`, down the tree.
+#[inline(always)]
+fn world_poses<T: Topology>(topo: T, model: &Model, data: &mut Data) {
     let n = model.nv();
     let (xup, o_rot, o_pos) = (&data.xup[..n], &mut data.o_rot[..n], &mut data.o_pos[..n]);
-    let parents = &model.parents[..n];
     // The previous body's pose, kept in locals: on a chain, the parent's.
     let (mut rot, mut pos) = (Mat3::identity(), Vec3::zeros());
     for i in 0..n {
-        match parents[i] {
+        match topo.parent(i) {
             Some(p) if p + 1 == i => {}
             Some(p) => (rot, pos) = (o_rot[p], o_pos[p]),
             None => (rot, pos) = (Mat3::identity(), Vec3::zeros()),
@@ -55,16 +64,24 @@ pub fn update_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &
 /// Body velocities, velocity-product and bias accelerations from the transforms already in
 /// `data` (after [`forward_kinematics`] at the same `q`).
 pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
+    if data.chain {
+        velocities(Chain, model, data, qd)
+    } else {
+        velocities(Tree(&model.parents), model, data, qd)
+    }
+}
+
+#[inline(always)]
+fn velocities<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64>) {
     let n = model.nv();
     let (xup, s) = (&data.xup[..n], &data.s[..n]);
     let (vel, c, a_bias) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
     let qd = &qd.as_slice()[..n];
-    let parents = &model.parents[..n];
     // The previous body's velocity and bias acceleration in locals: on a chain, the parent's.
     let (mut v, mut a) = (Motion::ZERO, Motion::ZERO);
     for i in 0..n {
         let vj = s[i].scale(qd[i]);
-        match parents[i] {
+        match topo.parent(i) {
             Some(p) if p + 1 == i => {}
             Some(p) => (v, a) = (vel[p], a_bias[p]),
             None => (v, a) = (Motion::ZERO, Motion::ZERO),

@@ -4,7 +4,7 @@
 
 use super::planar::{crba as planar_crba, poses as planar_poses};
 use super::rnea::{rnea_passes, Velocities};
-use crate::model::{Data, Model};
+use crate::model::{Chain, Data, Model, Topology, Tree};
 use crate::spatial::single_dot;
 use nalgebra::DVector;
 
@@ -70,6 +70,15 @@ pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
 /// axes in the world are independent dot products.
 #[inline(always)]
 fn crba_world(n: usize, model: &Model, data: &mut Data) {
+    if data.chain {
+        crba_world_on(n, Chain, model, data)
+    } else {
+        crba_world_on(n, Tree(&model.parents), model, data)
+    }
+}
+
+#[inline(always)]
+fn crba_world_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data) {
     use crate::spatial::{Motion, RotKind, Transform};
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
     let (ic, sw) = (&mut data.ic[..n], &mut data.s_world[..n]);
@@ -86,9 +95,8 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
             crate::model::JointKind::Prismatic => Motion::new(Default::default(), a),
         };
     }
-    let parents = &model.parents[..n];
     for i in (1..n).rev() {
-        if let Some(p) = parents[i] {
+        if let Some(p) = topo.parent(i) {
             let c = ic[i];
             ic[p] = ic[p] + c;
         }
@@ -105,7 +113,7 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
             let mij = sw[j].dot(&f);
             mass[i * ld + j] = mij;
             mass[j * ld + i] = mij;
-            support = parents[j];
+            support = topo.parent(j);
         }
     }
 }
@@ -113,14 +121,22 @@ fn crba_world(n: usize, model: &Model, data: &mut Data) {
 /// CRBA in body coordinates: composite inertias carried to the parent, columns carried up.
 #[inline(always)]
 fn crba_passes(n: usize, model: &Model, data: &mut Data) {
+    if data.chain {
+        crba_passes_on(n, Chain, model, data)
+    } else {
+        crba_passes_on(n, Tree(&model.parents), model, data)
+    }
+}
+
+#[inline(always)]
+fn crba_passes_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
     let (xup, s, ic) = (&data.xup[..n], &data.s[..n], &mut data.ic[..n]);
     for i in 0..n {
         ic[i] = model.bodies[i].inertia;
     }
-    let parents = &model.parents[..n];
     for i in (1..n).rev() {
-        if let Some(p) = parents[i] {
+        if let Some(p) = topo.parent(i) {
             let up = xup[i].inv_apply_inertia(&ic[i]);
             ic[p] = ic[p] + up;
         }
@@ -135,7 +151,7 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
         mass[i * ld + i] = single_dot(&s[i], single[i], &f);
         // Down the parents from i: the force moves into each supporting body's frame in turn.
         let mut k = i;
-        while let Some(j) = parents[k] {
+        while let Some(j) = topo.parent(k) {
             f = xup[k].inv_apply_force(&f);
             let mij = single_dot(&s[j], single[j], &f);
             mass[i * ld + j] = mij;

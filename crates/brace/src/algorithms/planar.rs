@@ -12,7 +12,7 @@
 //! `M` is three products per entry. The world poses come from
 //! [`super::forward_kinematics`].
 
-use crate::model::{Data, JointKind, Model};
+use crate::model::{Chain, Data, JointKind, Model, Topology, Tree};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::DVector;
 
@@ -132,13 +132,13 @@ impl PlanarData {
 /// computes, without the 3x3 joint transforms): a rotation about z is a unit complex number,
 /// composed by two products per joint.
 #[inline(always)]
-pub(crate) fn forward_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+fn forward_kinematics<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &[f64]) {
     // The previous body's pose, kept in locals: on a chain it is the parent's.
     let (mut c, mut s) = (1.0, 0.0);
     let mut p = Vec3::zeros();
     for i in 0..n {
         // The parent's turn (c, s) = the first column of its rotation, and its origin.
-        match model.parents[i] {
+        match topo.parent(i) {
             Some(k) if k + 1 == i => {}
             Some(k) => (c, s, p) = (data.o_rot[k][(0, 0)], data.o_rot[k][(1, 0)], data.o_pos[k]),
             None => (c, s, p) = (1.0, 0.0, Vec3::zeros()),
@@ -186,7 +186,16 @@ fn world_subspace(joint: &crate::model::Joint, c: f64, s: f64, px: f64, py: f64)
 /// orientation: what CRBA and RNEA start from.
 #[inline(always)]
 pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
-    forward_kinematics(n, model, data, q);
+    if data.chain {
+        poses_on(n, Chain, model, data, q)
+    } else {
+        poses_on(n, Tree(&model.parents), model, data, q)
+    }
+}
+
+#[inline(always)]
+fn poses_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics(n, topo, model, data, q);
     let (ox, oy) = (data.o_pos[0].x, data.o_pos[0].y);
     let pd = &mut data.planar_data;
     for i in 0..n {
@@ -205,11 +214,11 @@ pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
 /// of [`poses`]: `v_i = v_(i-1) + S_i qd_i`, `a_i = a_(i-1) + v_i x S_i qd_i (+ S_i qdd_i)`
 /// (the world subspace changes at `v x S`).
 #[inline(always)]
-fn velocities(n: usize, parents: &[Option<usize>], pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
+fn velocities<T: Topology>(n: usize, topo: T, pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
     // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.
     let (mut v, mut a) = (PMotion::default(), PMotion::default());
     for i in 0..n {
-        match parents[i] {
+        match topo.parent(i) {
             Some(p) if p + 1 == i => {}
             Some(p) => (v, a) = (pd.v[p], pd.a[p]),
             None => (v, a) = (PMotion::default(), PMotion::default()),
@@ -231,8 +240,17 @@ fn velocities(n: usize, parents: &[Option<usize>], pd: &mut PlanarData, qd: &[f6
 /// spatial version leaves them). The joint transforms `xup` are not formed.
 #[inline(always)]
 pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
-    poses(n, model, data, q);
-    velocities(n, &model.parents, &mut data.planar_data, qd, None);
+    if data.chain {
+        update_kinematics_on(n, Chain, model, data, q, qd)
+    } else {
+        update_kinematics_on(n, Tree(&model.parents), model, data, q, qd)
+    }
+}
+
+#[inline(always)]
+fn update_kinematics_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    poses_on(n, topo, model, data, q);
+    velocities(n, topo, &mut data.planar_data, qd, None);
     let o = data.o_pos[0];
     let pd = &data.planar_data;
     for i in 0..n {
@@ -303,7 +321,7 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
 /// The RNEA's forces over the velocities and accelerations of [`velocities`]: `out = tau`,
 /// gravity entering as the base's upward acceleration (the reference point is fixed).
 #[inline(always)]
-fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out: &mut [f64]) {
+fn forces<T: Topology>(n: usize, topo: T, model: &Model, pd: &mut PlanarData, with_gravity: bool, out: &mut [f64]) {
     let (gx, gy) = if with_gravity { (model.gravity.x, model.gravity.y) } else { (0.0, 0.0) };
     for i in 0..n {
         let (v, inertia) = (&pd.v[i], &pd.inertia[i]);
@@ -317,7 +335,7 @@ fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out:
         let f = pd.force[i].add(&carry);
         out[i] = pd.s[i].dot(&f);
         carry = PForce::default();
-        match model.parents[i] {
+        match topo.parent(i) {
             Some(p) if p + 1 == i => carry = f,
             Some(p) => pd.force[p] = pd.force[p].add(&f),
             None => {}
@@ -328,12 +346,27 @@ fn forces(n: usize, model: &Model, pd: &mut PlanarData, with_gravity: bool, out:
 /// Inverse dynamics of the links, `M qdd + h + g`, into `out`, from the joint values.
 #[inline(always)]
 pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    poses(n, model, data, q);
-    velocities(n, &model.parents, &mut data.planar_data, qd, Some(qdd));
-    forces(n, model, &mut data.planar_data, true, out);
+    if data.chain {
+        rnea_on(n, Chain, model, data, q, qd, qdd, out)
+    } else {
+        rnea_on(n, Tree(&model.parents), model, data, q, qd, qdd, out)
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rnea_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    poses_on(n, topo, model, data, q);
+    velocities(n, topo, &mut data.planar_data, qd, Some(qdd));
+    forces(n, topo, model, &mut data.planar_data, true, out);
 }
 
 /// `h + g` into `out` (the RNEA at `qdd = 0`) over the kinematics of [`update_kinematics`].
 pub(crate) fn bias(model: &Model, data: &mut Data, out: &mut DVector<f64>) {
-    crate::linalg::with_size!(model.nv(), forces, model, &mut data.planar_data, true, out.as_mut_slice())
+    let out = out.as_mut_slice();
+    if data.chain {
+        crate::linalg::with_size!(model.nv(), forces, Chain, model, &mut data.planar_data, true, out)
+    } else {
+        crate::linalg::with_size!(model.nv(), forces, Tree(&model.parents), model, &mut data.planar_data, true, out)
+    }
 }

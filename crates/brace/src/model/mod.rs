@@ -28,6 +28,36 @@ pub enum ModelError {
     Invalid { path: String, field: String, reason: String },
 }
 
+/// How a pass over the bodies finds a body's parent. [`Chain`] knows it at compile time
+/// (`lambda(i) = i - 1`), so the same source compiled for a chain is the loop a chain alone
+/// needs, with no lookup or branch per body; [`Tree`] reads [`Model::parents`].
+pub(crate) trait Topology: Copy {
+    /// `lambda(i)`, `None` for the fixed base.
+    fn parent(self, i: usize) -> Option<usize>;
+}
+
+/// A serial chain: `lambda(i) = i - 1`.
+#[derive(Clone, Copy)]
+pub(crate) struct Chain;
+
+impl Topology for Chain {
+    #[inline(always)]
+    fn parent(self, i: usize) -> Option<usize> {
+        i.checked_sub(1)
+    }
+}
+
+/// Any tree, by its parent array.
+#[derive(Clone, Copy)]
+pub(crate) struct Tree<'a>(pub &'a [Option<usize>]);
+
+impl Topology for Tree<'_> {
+    #[inline(always)]
+    fn parent(self, i: usize) -> Option<usize> {
+        self.0[i]
+    }
+}
+
 /// Kind of a one-degree-of-freedom joint; the axis is a unit vector in the joint frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum JointKind {
