@@ -1,7 +1,7 @@
 //! Recursive Newton-Euler inverse dynamics, paper Eq (27).
 
 use super::planar::rnea as planar_rnea;
-use crate::model::{Data, Model};
+use crate::model::{Chain, Data, Model, Topology, Tree};
 use crate::spatial::{single_dot, Force, Motion};
 use nalgebra::DVector;
 
@@ -30,14 +30,36 @@ pub(crate) fn rnea_passes(
     with_gravity: bool,
     out: &mut [f64],
 ) {
+    if data.chain {
+        passes(n, Chain, model, data, vel, qdd, with_gravity, out)
+    } else {
+        passes(n, Tree(&model.parents), model, data, vel, qdd, with_gravity, out)
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn passes<T: Topology>(
+    n: usize,
+    topo: T,
+    model: &Model,
+    data: &mut Data,
+    vel: Velocities,
+    qdd: Option<&[f64]>,
+    with_gravity: bool,
+    out: &mut [f64],
+) {
     let (xup, s, single) = (&data.xup[..n], &data.s[..n], &data.s_single[..n]);
-    let (bodies, parents) = (&model.bodies[..n], &model.parents[..n]);
+    let bodies = &model.bodies[..n];
     let a0 = if with_gravity { Motion::new(Default::default(), -model.gravity) } else { Motion::ZERO };
+    // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.
+    let (mut vp, mut ap) = (Motion::ZERO, a0);
     for i in 0..n {
-        let (vp, ap) = match parents[i] {
-            Some(p) => (data.v[p], data.a[p]),
-            None => (Motion::ZERO, a0),
-        };
+        match topo.parent(i) {
+            Some(p) if p + 1 == i => {}
+            Some(p) => (vp, ap) = (data.v[p], data.a[p]),
+            None => (vp, ap) = (Motion::ZERO, a0),
+        }
         let mut a = xup[i].apply_motion(&ap);
         let mut v = Motion::ZERO;
         match vel {
@@ -63,6 +85,7 @@ pub(crate) fn rnea_passes(
         }
         data.a[i] = a;
         data.f[i] = f;
+        (vp, ap) = (v, a);
     }
     // The force body i + 1 passes to body i when i is its parent, in a local; other children
     // add theirs into the parent's entry.
@@ -72,7 +95,7 @@ pub(crate) fn rnea_passes(
         data.f[i] = f;
         out[i] = single_dot(&s[i], single[i], &f);
         carry = Force::ZERO;
-        match parents[i] {
+        match topo.parent(i) {
             Some(p) if p + 1 == i => carry = xup[i].inv_apply_force(&f),
             Some(p) => {
                 let up = xup[i].inv_apply_force(&f);
