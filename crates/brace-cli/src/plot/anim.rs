@@ -1,0 +1,431 @@
+//! Animation: stick arms over a static scene, each frame rendered into an RGB buffer and written
+//! to a looping GIF by the `gif` crate.
+//!
+//! plotters' own GIF writer quantises every 640x480 frame with NeuQuant (~25 ms a frame). Frames
+//! are instead mapped through a fixed 256-colour palette made for these charts, and only the
+//! rectangle that changed since the previous frame is stored (~3 ms a frame).
+
+use super::charts::draw_markers;
+use super::layout::*;
+use super::text::split_title;
+use super::{ArmPose, BITMAP, Frame, GIF_SIZE, LEGEND_PX, PALETTE, Result, Scene, Style, draw_err, palette};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::borrow::Cow;
+use std::io::Write;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// Clip the segment a-b to the view (Liang-Barsky); None if it lies outside.
+pub(super) fn clip_segment(a: (f64, f64), b: (f64, f64), v: &View) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, a.0 - v.x.0), (dx, v.x.1 - a.0), (-dy, a.1 - v.y.0), (dy, v.y.1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    Some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+}
+
+/// The visible parts of a polyline (non-finite points break it).
+pub(super) fn clip_polyline(pts: &[(f64, f64)], v: &View) -> Vec<Vec<(f64, f64)>> {
+    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    if pts.len() == 1 && finite(&pts[0]) && v.contains(pts[0]) {
+        return vec![pts.to_vec()];
+    }
+    let mut out: Vec<Vec<(f64, f64)>> = vec![];
+    let mut cur: Vec<(f64, f64)> = vec![];
+    let mut flush = |cur: &mut Vec<(f64, f64)>| {
+        if cur.len() > 1 {
+            out.push(std::mem::take(cur));
+        }
+        cur.clear();
+    };
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let clipped = if finite(&a) && finite(&b) { clip_segment(a, b, v) } else { None };
+        match clipped {
+            Some((p, q)) => {
+                if cur.last() != Some(&p) {
+                    flush(&mut cur);
+                    cur.push(p);
+                }
+                cur.push(q);
+                if q != b {
+                    flush(&mut cur);
+                }
+            }
+            None => flush(&mut cur),
+        }
+    }
+    flush(&mut cur);
+    out
+}
+
+/// Everything about an animation that does not change from frame to frame.
+struct Stage<'s> {
+    title: &'s str,
+    scene: &'s Scene<'s>,
+    view: View,
+    layout: Layout,
+    desired: Vec<Vec<(f64, f64)>>,
+    legend: Vec<(String, Glyph)>,
+    corner: Corner,
+}
+
+const ANIM_TICK_PX: u32 = 13;
+const ANIM_DESC_PX: u32 = 15;
+const ANIM_TITLE_PX: u32 = 16;
+const ANIM_LEGEND: LegendStyle = LegendStyle { px: LEGEND_PX - 2, horizontal: false };
+
+pub(super) fn write_animation(
+    path: &Path,
+    title: &str,
+    scene: &Scene,
+    frames: &[Frame],
+    bounds: ([f64; 2], [f64; 2]),
+    frame_ms: u32,
+) -> Result<()> {
+    // The view: the bounds if usable, else everything there is to show.
+    let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
+    let points = || {
+        frames
+            .iter()
+            .flat_map(|f| f.arms.iter().flat_map(|a| a.joints.iter().copied()))
+            .chain(scene.desired.iter().copied())
+            .chain(scene.markers.iter().map(|m| (m.x, m.y)))
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    };
+    let mut view = View {
+        x: if valid(bounds.0) {
+            (bounds.0[0], bounds.0[1])
+        } else {
+            padded_range(finite_extent(points().map(|p| p.0)), 0.05)?
+        },
+        y: if valid(bounds.1) {
+            (bounds.1[0], bounds.1[1])
+        } else {
+            padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)?
+        },
+    };
+    let dims = (GIF_SIZE.0, GIF_SIZE.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
+    let (x_labels, y_labels) = (8, 8);
+    let mut layout = axis_layout(view.x, view.y, x_labels, y_labels, ANIM_TICK_PX, ANIM_DESC_PX);
+    for _ in 0..3 {
+        let mut v = view;
+        v.equalise(layout.plot_px(dims));
+        layout = axis_layout(v.x, v.y, x_labels, y_labels, ANIM_TICK_PX, ANIM_DESC_PX);
+        view = v;
+    }
+    view.equalise(layout.plot_px(dims));
+
+    // Legend: every distinct (label, colour) of an arm in order of appearance, then the path.
+    let mut legend: Vec<(String, Glyph)> = vec![];
+    let mut seen: Vec<(&str, usize)> = vec![];
+    for a in frames.iter().flat_map(|f| &f.arms) {
+        if !a.label.is_empty() && !seen.contains(&(a.label.as_str(), a.colour)) {
+            seen.push((a.label.as_str(), a.colour));
+            legend.push((a.label.clone(), Glyph::Thick(palette(a.colour))));
+        }
+    }
+    if !scene.desired.is_empty() {
+        legend.push(("desired path".to_string(), Glyph::Line(Style::Dashed, RGBColor(60, 60, 60))));
+    }
+    if legend.len() < 2 {
+        legend.clear();
+    }
+    let corner = if legend.is_empty() {
+        Corner::UpperRight
+    } else {
+        let mut samples = vec![];
+        for f in frames {
+            for a in &f.arms {
+                sample_polylines(std::slice::from_ref(&a.joints), &view, false, &mut samples);
+            }
+        }
+        sample_polylines(&[scene.desired.to_vec()], &view, false, &mut samples);
+        let labels: Vec<&str> = legend.iter().map(|l| l.0.as_str()).collect();
+        let mut v = view;
+        place_legend(&samples, &mut v, layout.plot_px(dims), legend_size(&labels, ANIM_LEGEND), false)
+    };
+    let stage = Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner };
+
+    let (w, h) = (GIF_SIZE.0 as usize, GIF_SIZE.1 as usize);
+    let file = std::fs::File::create(path)?;
+    let mut gif = GifFrames::new(std::io::BufWriter::new(file), w, h)?;
+    let delay_cs = ((frame_ms + 5) / 10).min(u16::MAX as u32) as u16;
+    let mut rgb = vec![255u8; w * h * 3];
+    let mut traces: Vec<Vec<(f64, f64)>> = vec![];
+    for k in 0..frames.len().max(1) {
+        let frame = frames.get(k);
+        if let Some(f) = frame {
+            if traces.len() < f.arms.len() {
+                traces.resize(f.arms.len(), vec![]);
+            }
+            for (i, a) in f.arms.iter().enumerate() {
+                let hand = a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN));
+                traces[i].push(hand);
+            }
+        }
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, GIF_SIZE).into_drawing_area();
+            draw_frame(&root, &stage, frame, &traces)?;
+            root.present().map_err(draw_err)?;
+        }
+        gif.frame(&rgb, delay_cs)?;
+    }
+    gif.finish()?;
+    Ok(())
+}
+
+fn draw_frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    st: &Stage,
+    frame: Option<&Frame>,
+    traces: &[Vec<(f64, f64)>],
+) -> Result<()> {
+    let ink = BITMAP;
+    let view = &st.view;
+    root.fill(&WHITE).map_err(draw_err)?;
+    let heading = match frame {
+        Some(f) if f.t.is_finite() => format!("{}   t = {:.2} s", st.title, f.t),
+        _ => st.title.to_string(),
+    };
+    let body = split_title(root, &heading, ANIM_TITLE_PX, ink)?;
+    let mut chart = st.layout.build(&body, view)?;
+    draw_grid(&mut chart, 8, 8, true)?;
+    let ax = AxisText {
+        x: Some((8, st.scene.x_label)),
+        y: Some((8, st.scene.y_label)),
+        y_right: false,
+        tick_px: ANIM_TICK_PX,
+        desc_px: ANIM_DESC_PX,
+        y_area: st.layout.y_area,
+        x_area: st.layout.x_area,
+    };
+    label_axes(&body, &chart, view, &ax, ink)?;
+
+    // The table: hatching below a thick grey line.
+    if let Some(ty) = st.scene.table_y.filter(|y| y.is_finite() && *y >= view.y.0 && *y <= view.y.1) {
+        let plot = chart.plotting_area().strip_coord_spec();
+        let base = plot.get_base_pixel();
+        let (pw, ph) = plot.dim_in_pixel();
+        let (pw, ph) = (pw as i32, ph as i32);
+        let py = chart.backend_coord(&(view.x.0, ty)).1 - base.1;
+        let depth = 12.min(ph - py);
+        let hatch = RGBColor(160, 160, 160).stroke_width(1);
+        let mut x = 0;
+        while depth > 0 && x < pw + depth {
+            // A line from (x, py) down-left to (x - depth, py + depth), clipped to the plot.
+            let (mut x0, mut y0, mut x1, mut y1) = (x - depth, py + depth, x, py);
+            if x0 < 0 {
+                y0 += x0;
+                x0 = 0;
+            }
+            if x1 > pw {
+                y1 += x1 - pw;
+                x1 = pw;
+            }
+            if x1 > x0 {
+                plot.draw(&PathElement::new(vec![(x0, y0), (x1, y1)], hatch)).map_err(draw_err)?;
+            }
+            x += 8;
+        }
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(view.x.0, ty), (view.x.1, ty)],
+                RGBColor(110, 110, 110).stroke_width(4),
+            )))
+            .map_err(draw_err)?;
+    }
+
+    let dash = RGBColor(60, 60, 60).stroke_width(2);
+    for run in &st.desired {
+        chart.draw_series(DashedLineSeries::new(run.iter().copied(), 8, 5, dash)).map_err(draw_err)?;
+    }
+    if let Some(f) = frame {
+        for (a, trace) in f.arms.iter().zip(traces) {
+            let c = palette(a.colour).mix(0.55).stroke_width(2);
+            for run in clip_polyline(trace, view) {
+                chart.draw_series(LineSeries::new(run, c)).map_err(draw_err)?;
+            }
+        }
+        for a in &f.arms {
+            draw_arm(&mut chart, a, view)?;
+        }
+    }
+    draw_markers(&body, &mut chart, st.scene.markers, view, ink)?;
+    let entries: Vec<(&str, Glyph)> = st.legend.iter().map(|(l, g)| (l.as_str(), *g)).collect();
+    draw_legend(&chart, st.corner, &entries, ANIM_LEGEND, ink)?;
+    Ok(())
+}
+
+fn draw_arm<DB: DrawingBackend>(chart: &mut Chart2d<DB>, arm: &ArmPose, view: &View) -> Result<()> {
+    let c = palette(arm.colour);
+    for run in clip_polyline(&arm.joints, view) {
+        chart.draw_series(LineSeries::new(run, c.stroke_width(5))).map_err(draw_err)?;
+    }
+    let n = arm.joints.len();
+    for (i, &p) in arm.joints.iter().enumerate() {
+        if !(p.0.is_finite() && p.1.is_finite() && view.contains(p)) {
+            continue;
+        }
+        let res = if i == 0 {
+            // The base: a dark square.
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled()),
+            ))
+        } else if i + 1 == n {
+            chart.draw_series(std::iter::once(Circle::new(p, 5, c.filled())))
+        } else {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(p) + Circle::new((0, 0), 4, WHITE.filled()) + Circle::new((0, 0), 4, c.stroke_width(2)),
+            ))
+        };
+        res.map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// GIF encoding
+// ---------------------------------------------------------------------------------------------
+
+/// Palette index meaning "unchanged since the previous frame".
+pub(super) const GIF_TRANSPARENT: u8 = 255;
+
+/// A fixed 255-colour palette for these charts (white, greys, the Okabe-Ito colours blended
+/// towards white for anti-aliased edges, and a coarse colour cube for the rest) with a lookup
+/// table from 15-bit RGB to the nearest entry.
+pub(super) struct GifPalette {
+    pub colours: Vec<[u8; 3]>,
+    pub lut: Vec<u8>,
+}
+
+pub(super) fn gif_palette() -> &'static GifPalette {
+    static P: OnceLock<GifPalette> = OnceLock::new();
+    P.get_or_init(|| {
+        let mut colours: Vec<[u8; 3]> = vec![[255, 255, 255], [0, 0, 0]];
+        for i in 1..34u32 {
+            let v = (i * 255 / 34) as u8;
+            colours.push([v, v, v]);
+        }
+        for c in PALETTE {
+            for a in [1.0, 0.8, 0.6, 0.45, 0.3, 0.15] {
+                let m = |v: u8| (v as f64 * a + 255.0 * (1.0 - a)).round() as u8;
+                colours.push([m(c.0), m(c.1), m(c.2)]);
+            }
+        }
+        for r in [0u8, 64, 128, 191, 255] {
+            for g in [0u8, 51, 102, 153, 204, 255] {
+                for b in [0u8, 64, 128, 191, 255] {
+                    colours.push([r, g, b]);
+                }
+            }
+        }
+        debug_assert!(colours.len() <= GIF_TRANSPARENT as usize);
+        let lut = (0..1usize << 15)
+            .map(|k| {
+                let rgb = [((k >> 10) & 31) << 3 | 4, ((k >> 5) & 31) << 3 | 4, (k & 31) << 3 | 4];
+                let d = |c: &[u8; 3]| {
+                    let e = |i: usize| c[i] as i32 - rgb[i] as i32;
+                    2 * e(0) * e(0) + 4 * e(1) * e(1) + 3 * e(2) * e(2)
+                };
+                (0..colours.len()).min_by_key(|&i| d(&colours[i])).unwrap_or(0) as u8
+            })
+            .collect();
+        GifPalette { colours, lut }
+    })
+}
+
+/// A looping GIF89a written frame by frame: each frame is mapped through [`gif_palette`] and only
+/// its changed rectangle is stored, unchanged pixels inside it transparent.
+/// A looping GIF written frame by frame: each frame is mapped through [`gif_palette`] and only
+/// its changed rectangle is stored, unchanged pixels inside it transparent.
+pub(super) struct GifFrames<W: Write> {
+    enc: gif::Encoder<W>,
+    w: usize,
+    h: usize,
+    prev: Vec<u8>,
+    cur: Vec<u8>,
+    first: bool,
+}
+
+impl<W: Write> GifFrames<W> {
+    pub(super) fn new(out: W, w: usize, h: usize) -> Result<Self> {
+        let mut table = [0u8; 768];
+        for (i, c) in gif_palette().colours.iter().enumerate() {
+            table[3 * i..3 * i + 3].copy_from_slice(c);
+        }
+        let mut enc = gif::Encoder::new(out, w as u16, h as u16, &table)?;
+        enc.set_repeat(gif::Repeat::Infinite)?;
+        Ok(Self { enc, w, h, prev: vec![0; w * h], cur: vec![0; w * h], first: true })
+    }
+
+    /// Add a frame of packed RGB pixels shown for `delay_cs` hundredths of a second.
+    pub(super) fn frame(&mut self, rgb: &[u8], delay_cs: u16) -> Result<()> {
+        let lut = &gif_palette().lut;
+        for (px, c) in self.cur.iter_mut().zip(rgb.chunks_exact(3)) {
+            *px = lut[(c[0] as usize >> 3) << 10 | (c[1] as usize >> 3) << 5 | c[2] as usize >> 3];
+        }
+        let (w, h) = (self.w, self.h);
+        // The rectangle that changed (all of it for the first frame; one pixel if nothing did).
+        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+        if self.first {
+            (x0, y0, x1, y1) = (0, 0, w, h);
+        } else {
+            for y in 0..h {
+                let (a, b) = (&self.cur[y * w..(y + 1) * w], &self.prev[y * w..(y + 1) * w]);
+                if a == b {
+                    continue;
+                }
+                let l = a.iter().zip(b).position(|(p, q)| p != q).unwrap_or(0);
+                let r = w - a.iter().rev().zip(b.iter().rev()).position(|(p, q)| p != q).unwrap_or(0);
+                (x0, x1, y0, y1) = (x0.min(l), x1.max(r), y0.min(y), y + 1);
+            }
+            if x1 <= x0 {
+                (x0, y0, x1, y1) = (0, 0, 1, 1);
+            }
+        }
+        let transparent = !self.first;
+        let (cur, prev) = (&self.cur, &self.prev);
+        let pixels: Vec<u8> = (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| y * w + x))
+            .map(|i| if transparent && cur[i] == prev[i] { GIF_TRANSPARENT } else { cur[i] })
+            .collect();
+        // Keep the previous frame under this one; its unchanged pixels show through.
+        let frame = gif::Frame {
+            delay: delay_cs,
+            dispose: gif::DisposalMethod::Keep,
+            transparent: transparent.then_some(GIF_TRANSPARENT),
+            left: x0 as u16,
+            top: y0 as u16,
+            width: (x1 - x0) as u16,
+            height: (y1 - y0) as u16,
+            buffer: Cow::Owned(pixels),
+            ..gif::Frame::default()
+        };
+        self.enc.write_frame(&frame)?;
+        std::mem::swap(&mut self.cur, &mut self.prev);
+        self.first = false;
+        Ok(())
+    }
+
+    pub(super) fn finish(self) -> Result<()> {
+        self.enc.into_inner()?.flush()?;
+        Ok(())
+    }
+}
