@@ -2,13 +2,11 @@
 
 mod args;
 mod dynamics;
-mod figures;
 mod optimize;
 mod paper;
 mod robot;
 mod run;
 mod sweep;
-mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -1,9 +1,10 @@
 //! `brace optimize SCENARIO --vary KEY=LO..HI ... --objective OBJ`: the best bracing (or any
 //! parameters); `--pareto` maps efficiency against RMS tracking error.
 
-use crate::plot::{line_chart, Marker, Series, Style};
+use brace_report::paper::paper_positions;
+use brace_report::plot::{line_chart, Marker, Series, Style};
 use crate::run::{overrides, write_atomic};
-use crate::sweep::{axis_label, paper_positions};
+use crate::sweep::axis_label;
 use anyhow::{bail, Context, Result};
 use brace::study::optimize::{check_box, optimize_scenario, optimum_json, pareto_axis, parse_var, Objective, Pareto, Var};
 use brace::study::sweep::{points, run_sweep};
@@ -129,5 +130,5 @@ fn xy_chart_free(dir: &std::path::Path, name: &str, key: &str, err: &[f64], eta:
     if !mx.is_empty() {
         series.push(Series::new(&label, &mx, &my).style(Style::Points));
     }
-    line_chart(&dir.join("pareto"), &format!("{name}: efficiency against tracking error"), "RMS tracking error (m)", "efficiency eta", &series)
+    Ok(line_chart(&dir.join("pareto"), &format!("{name}: efficiency against tracking error"), "RMS tracking error (m)", "efficiency eta", &series)?)
 }

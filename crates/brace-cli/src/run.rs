@@ -1,7 +1,7 @@
 //! `brace run SCENARIO`: simulate one scenario; write timeseries.csv, summary.json and plots.
 
 use anyhow::{Context, Result};
-use brace::study::{run, RunOutput, Scenario};
+use brace::study::{run, Scenario};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -121,38 +121,7 @@ pub fn record_run(dir: &Path, before: &std::collections::BTreeSet<std::ffi::OsSt
             list.push('\n');
         }
     }
-    write_atomic(&dir.join(MANIFEST), list.as_bytes())
+    Ok(write_atomic(&dir.join(MANIFEST), list.as_bytes())?)
 }
 
-/// Write summary.json alone (atomically).
-pub fn write_summary(dir: &Path, out: &RunOutput) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&out.summary)?.as_bytes())
-}
-
-/// Write timeseries.csv and summary.json (each atomically), and the plots.
-pub fn write_run(dir: &Path, out: &RunOutput, plots: bool) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let rec = &out.recorder;
-    let mut csv = String::with_capacity(rec.data.len() * 12);
-    csv.push_str(&rec.columns.join(","));
-    csv.push('\n');
-    let w = rec.columns.len();
-    for row in rec.data.chunks(w) {
-        let line: Vec<String> = row.iter().map(|x| format!("{x}")).collect();
-        csv.push_str(&line.join(","));
-        csv.push('\n');
-    }
-    write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
-    write_summary(dir, out)?;
-    if plots {
-        crate::figures::run_figures(dir, out)?;
-    }
-    Ok(())
-}
-
-/// Write to a temporary file beside `path`, then rename: a killed run leaves the old file or
-/// the new one, never half of one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    brace::study::sweep::write_atomic(path, bytes).map_err(anyhow::Error::msg)
-}
+pub use brace_report::files::{write_atomic, write_run};

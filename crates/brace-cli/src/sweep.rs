@@ -2,7 +2,8 @@
 //! resumable, whole or one shard of it; sweep.csv, sweep.json and plots. `brace merge`: shards
 //! into the whole sweep.
 
-use crate::plot::{heat_map, line_chart, Series, Style};
+use brace_report::paper::{interp, paper_positions};
+use brace_report::plot::{heat_map, line_chart, Series, Style};
 use crate::run::{overrides, write_atomic};
 use anyhow::{bail, Context, Result};
 use brace::study::sweep::{done_rows, parse_axis, run_points, to_csv, to_json, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
@@ -203,14 +204,6 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     write_results(&a.out, &spec.name, &plan.axes, &rows, Some(a.plot.as_slice()), a.json)
 }
 
-/// The paper's five bracing positions (Table 2) on the brace.x axis.
-pub fn paper_positions() -> Vec<(&'static str, f64)> {
-    [("Nearest", 0.15), ("Near", 0.2), ("Middle", 0.25), ("Far", 0.3), ("Farthest", 0.35)]
-        .into_iter()
-        .map(|(n, q1)| (n, (q1 * std::f64::consts::PI).cos()))
-        .collect()
-}
-
 fn plots(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], metrics: &[String]) -> Result<()> {
     let Some(x_axis) = axes.first() else { return Ok(()) };
     let Some(xs) = &x_axis.numbers else { return Ok(()) };
@@ -248,13 +241,6 @@ fn plots(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], metrics: &[String]
         }
     }
     Ok(())
-}
-
-/// Linear interpolation of a sampled curve.
-pub fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    let i = xs.partition_point(|&v| v < x).clamp(1, xs.len() - 1);
-    let t = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
-    ys[i - 1] + t * (ys[i] - ys[i - 1])
 }
 
 pub fn axis_label(key: &str) -> String {

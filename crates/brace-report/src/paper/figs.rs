@@ -4,7 +4,7 @@
 use super::jobs::{sec43_stem, Done, Job, Reading, Runs, POSITIONS, RADII};
 use crate::figures::col;
 use crate::plot::{arm_animation, bar_chart, multi_panel, xy_chart, ArmPose, Frame, Marker, Panel, RGBColor, Scene, Series, Style};
-use anyhow::{anyhow, Result};
+use crate::{Error, Result};
 use brace::algorithms::{forward_kinematics, point_position};
 use brace::Data;
 use rayon::prelude::*;
@@ -24,7 +24,7 @@ pub struct Fig {
 type Draw<'a> = Box<dyn Fn() -> Result<()> + Send + Sync + 'a>;
 
 fn need<'a>(runs: &'a Runs, j: &Job) -> Result<&'a Done> {
-    runs.get(j).ok_or_else(|| anyhow!("run {} failed or is missing", j.name()))
+    runs.get(j).ok_or_else(|| Error::MissingRun(j.name()))
 }
 
 fn mm(v: &[f64]) -> Vec<f64> {
@@ -424,7 +424,7 @@ pub fn all<'a>(runs: &'a Runs, fig_dir: &'a Path) -> (Vec<Fig>, Vec<String>) {
     for (fig, r) in results {
         match r {
             Ok(()) => figs.push(fig),
-            Err(e) => failed.push(format!("figure {}: {e:#}", fig.stem)),
+            Err(e) => failed.push(format!("figure {}: {e}", fig.stem)),
         }
     }
     (figs, failed)
@@ -484,5 +484,5 @@ fn write_columns(path: &Path, cols: &[(Vec<f64>, &str)]) -> Result<()> {
         s.push_str(&line.join(","));
         s.push('\n');
     }
-    crate::run::write_atomic(path, s.as_bytes())
+    crate::files::write_atomic(path, s.as_bytes())
 }

@@ -164,7 +164,7 @@ pub(super) fn write_animation(
     let stage = Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner };
 
     let (w, h) = (GIF_SIZE.0 as usize, GIF_SIZE.1 as usize);
-    let file = std::fs::File::create(path)?;
+    let file = std::fs::File::create(path).map_err(crate::error::io("creating", path))?;
     let mut gif = GifFrames::new(std::io::BufWriter::new(file), w, h)?;
     let delay_cs = ((frame_ms + 5) / 10).min(u16::MAX as u32) as u16;
     let mut rgb = vec![255u8; w * h * 3];
@@ -425,7 +425,7 @@ impl<W: Write> GifFrames<W> {
     }
 
     pub(super) fn finish(self) -> Result<()> {
-        self.enc.into_inner()?.flush()?;
+        self.enc.into_inner().and_then(|mut w| w.flush()).map_err(gif::EncodingError::from)?;
         Ok(())
     }
 }

@@ -5,8 +5,8 @@
 //! moved right by the left edge of its outline; SVG text is left to the viewer's renderer.
 
 use super::{Ink, Result, draw_err};
+use crate::Error;
 use ab_glyph::{Font, FontRef};
-use anyhow::anyhow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontTransform;
@@ -21,15 +21,14 @@ const FONT: &str = "sans-serif";
 
 /// Register the embedded fonts with plotters, once per process.
 pub(super) fn ensure_fonts() -> Result<()> {
-    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    static DONE: OnceLock<std::result::Result<(), &'static str>> = OnceLock::new();
     DONE.get_or_init(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS).map_err(|_| "DejaVuSans.ttf".to_string())?;
-        plotters::style::register_font(FONT, FontStyle::Bold, DEJAVU_SANS_BOLD)
-            .map_err(|_| "DejaVuSans-Bold.ttf".to_string())?;
+        plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS).map_err(|_| "DejaVuSans.ttf")?;
+        plotters::style::register_font(FONT, FontStyle::Bold, DEJAVU_SANS_BOLD).map_err(|_| "DejaVuSans-Bold.ttf")?;
         Ok(())
     })
     .clone()
-    .map_err(|f| anyhow!("embedded font {f} could not be loaded"))
+    .map_err(Error::Font)
 }
 
 /// What placing glyphs needs of a font, read by ab_glyph (ttf-parser).

@@ -3,7 +3,6 @@
 
 use super::text::{Rot, Txt, put_text, text_size};
 use super::{AXIS, GRID, GRID_LIGHT, Ink, LEGEND_PX, Result, Style, TICK_PX, draw_err};
-use anyhow::bail;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;

@@ -15,6 +15,13 @@
 //! axes over 0..1. Shape mismatches (x and y of different lengths, a heat map's rows not matching
 //! its axes) are errors.
 
+/// `return Err(Error::PlotData(format!(..)))`: data a figure cannot show.
+macro_rules! bail {
+    ($($t:tt)*) => {
+        return Err($crate::Error::PlotData(format!($($t)*)))
+    };
+}
+
 mod anim;
 mod charts;
 mod layout;
@@ -22,7 +29,7 @@ mod layout;
 mod tests;
 mod text;
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Context, Error, Result, io};
 use charts::{BarFigure, HeatFigure, LinesFigure, PanelSpec, cell_edges};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -48,8 +55,8 @@ const GRID: RGBColor = RGBColor(222, 222, 222);
 const GRID_LIGHT: RGBColor = RGBColor(243, 243, 243);
 const AXIS: RGBColor = RGBColor(90, 90, 90);
 
-fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("plot drawing failed: {e}")
+fn draw_err<E: std::fmt::Display>(e: E) -> Error {
+    Error::Draw(e.to_string())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -317,7 +324,7 @@ fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
 
 fn create_parent(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
     }
     Ok(())
 }

@@ -6,7 +6,6 @@ use super::{
     AXIS, DESC_PX, Figure, Ink, MARKER_PX, Marker, PANEL_TITLE_PX, Result, Series, Style, TICK_PX, TITLE_PX, draw_err,
     palette,
 };
-use anyhow::bail;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};

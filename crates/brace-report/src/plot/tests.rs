@@ -374,7 +374,7 @@ fn plot_every_figure_writes_its_files() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-/// `cargo test -p brace-cli plot_examples -- --ignored` writes the examples to
+/// `cargo test -p brace-report plot_examples -- --ignored` writes the examples to
 /// $BRACE_PLOT_EXAMPLES or /tmp/plot-examples for a person to look at, with a few animation
 /// frames as PNG.
 #[test]

@@ -1,6 +1,6 @@
 //! The runs of the paper study: which scenario file under which overrides, run in parallel.
 
-use anyhow::{bail, Result};
+use crate::{Error, Result};
 use brace::study::{RunOutput, Scenario, Summary};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -191,6 +191,14 @@ impl Runs {
     }
 }
 
+/// The paper's five bracing positions (Table 2) on the brace.x axis: x = cos q1(0).
+pub fn paper_positions() -> Vec<(&'static str, f64)> {
+    [("Nearest", 0.15), ("Near", 0.2), ("Middle", 0.25), ("Far", 0.3), ("Farthest", 0.35)]
+        .into_iter()
+        .map(|(n, q1)| (n, (q1 * std::f64::consts::PI).cos()))
+        .collect()
+}
+
 /// Where the paper's scenario files are: $BRACE_SCENARIOS, else `scenarios/paper` in the working
 /// directory or one above it, else the source tree this binary was built from.
 pub fn scenario_dir() -> Result<PathBuf> {
@@ -200,7 +208,7 @@ pub fn scenario_dir() -> Result<PathBuf> {
         if ok(&d) {
             return Ok(d);
         }
-        bail!("BRACE_SCENARIOS = {} has no sec4.1-braced.toml", d.display());
+        return Err(Error::ScenarioDir(format!("BRACE_SCENARIOS = {} has no sec4.1-braced.toml", d.display())));
     }
     if let Ok(cwd) = std::env::current_dir() {
         for a in cwd.ancestors() {
@@ -214,13 +222,14 @@ pub fn scenario_dir() -> Result<PathBuf> {
     if ok(&d) {
         return Ok(d);
     }
-    bail!("cannot find the paper's scenario files (scenarios/paper/*.toml): run from the brace repository or set BRACE_SCENARIOS")
+    Err(Error::ScenarioDir("cannot find the paper's scenario files (scenarios/paper/*.toml): run from the brace repository or set BRACE_SCENARIOS".into()))
 }
 
 /// Run every job in parallel; each run's summary.json and timeseries.csv go to `runs_dir/NAME/`.
-pub fn run_all(jobs: &[Job], scen_dir: &Path, runs_dir: &Path) -> Runs {
+pub fn run_all(jobs: &[Job], scen_dir: &Path, runs_dir: &Path, progress_bar: bool) -> Runs {
     let t0 = Instant::now();
-    let pb = ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr());
+    let target = if progress_bar { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
+    let pb = ProgressBar::with_draw_target(Some(jobs.len() as u64), target);
     pb.set_style(
         ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} runs, {elapsed_precise} {wide_msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -259,7 +268,7 @@ fn run_one(job: &Job, scen_dir: &Path, runs_dir: &Path) -> std::result::Result<D
     // Time series only for the Sec 4.1 runs (the figures' data); summaries for every run, so
     // the report stays a few megabytes rather than a hundred.
     let dir = runs_dir.join(job.name());
-    let written = if job.stem.starts_with("sec4.1") { crate::run::write_run(&dir, &out, false) } else { crate::run::write_summary(&dir, &out) };
-    written.map_err(|e| format!("{}: {e:#}", job.name()))?;
+    let written = if job.stem.starts_with("sec4.1") { crate::files::write_run(&dir, &out, false) } else { crate::files::write_summary(&dir, &out) };
+    written.map_err(|e| format!("{}: {e}", job.name()))?;
     Ok(Done { scenario, out, secs })
 }

@@ -5,9 +5,10 @@
 
 use super::doc::{Cell, Fmt, Section, Table};
 use crate::plot::{line_chart, Series, Style};
-use anyhow::{Context, Result};
+use crate::error::lib;
+use crate::{Context, Result};
 use brace::study::optimize::{optimize_scenario, Objective, Pareto, Var};
-use crate::sweep::{interp, paper_positions};
+use super::jobs::paper_positions;
 use brace::study::sweep::{check_points, parse_axis, points, run_sweep};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -28,24 +29,31 @@ struct Radius {
     five: Vec<(&'static str, f64, f64)>,
 }
 
+/// Linear interpolation of a sampled curve.
+pub fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let i = xs.partition_point(|&v| v < x).clamp(1, xs.len() - 1);
+    let t = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    ys[i - 1] + t * (ys[i] - ys[i - 1])
+}
+
 pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
     let mut per = vec![];
     for r in RADII {
         let file = scen_dir.join(format!("sec4.3-middle-r{r}.toml"));
-        let axis = parse_axis(SWEEP).map_err(anyhow::Error::msg)?;
+        let axis = parse_axis(SWEEP).map_err(lib)?;
         let pts = points(std::slice::from_ref(&axis));
-        let scen = check_points(&file, &[], &pts).map_err(anyhow::Error::msg)?;
-        let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(anyhow::Error::msg)?;
+        let scen = check_points(&file, &[], &pts).map_err(lib)?;
+        let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(lib)?;
         let sweep = Pareto::from_rows(&axis, &rows);
         let var = Var { key: "brace.x".into(), lo: X_RANGE.0, hi: X_RANGE.1 };
         let opt = optimize_scenario(&file, &[], &[var], &Objective::Efficiency, 11, 1e-4)
-            .map_err(anyhow::Error::msg)
+            .map_err(lib)
             .with_context(|| format!("optimizing the bracing for r = {r}"))?;
         let five: Vec<(&'static str, f64, f64)> = paper_positions()
             .into_par_iter()
             .map(|(name, x)| {
-                let s = brace::study::Scenario::load(&file, &[("brace.x".into(), format!("{x:?}"))]).map_err(anyhow::Error::msg)?;
-                let out = brace::study::run(&s).map_err(anyhow::Error::msg)?;
+                let s = brace::study::Scenario::load(&file, &[("brace.x".into(), format!("{x:?}"))])?;
+                let out = brace::study::run(&s)?;
                 Ok((name, x, out.summary.energy.efficiency))
             })
             .collect::<Result<_>>()?;

@@ -2,7 +2,7 @@
 //! time (Figs 4-5), currents, voltages, contact forces, power and energy.
 
 use crate::plot::{line_chart, multi_panel, xy_chart, Marker, Panel, Series, Style};
-use anyhow::Result;
+use crate::Result;
 use brace::sim::Recorder;
 use brace::study::RunOutput;
 use std::path::Path;
