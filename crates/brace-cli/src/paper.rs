@@ -12,5 +12,5 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let log = |line: &str| eprintln!("{line}");
-    Ok(brace_report::paper::write(&a.out, brace_report::paper::Options { progress_bar: true, log: &log })?)
+    Ok(brace_report::paper::write(&a.out, brace_report::paper::Options { progress_bar: true, log: &log, scenarios: None })?)
 }

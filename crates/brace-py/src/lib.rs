@@ -13,7 +13,7 @@ use brace::study::{RunOutput, Scenario as CoreScenario};
 use brace::terms::DynamicsTerms;
 use brace::Model;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::panic::AssertUnwindSafe;
@@ -27,6 +27,8 @@ enum Failure {
     Input(String),
     /// The simulation failed (RuntimeError).
     Numerical(String),
+    /// A file could not be written or read (OSError).
+    Io(String),
 }
 
 impl From<Failure> for PyErr {
@@ -34,6 +36,7 @@ impl From<Failure> for PyErr {
         match f {
             Failure::Input(m) => PyValueError::new_err(m),
             Failure::Numerical(m) => PyRuntimeError::new_err(m),
+            Failure::Io(m) => PyOSError::new_err(m),
         }
     }
 }
@@ -771,12 +774,37 @@ fn _optimize_finish<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, vary: 
     json_to_py(py, &json)
 }
 
+/// A brace-report error by its type: files OSError, scenarios ValueError, runs RuntimeError.
+fn report_failure(e: brace_report::Error) -> Failure {
+    use brace_report::Error as E;
+    let text = e.to_string();
+    match e.root() {
+        E::Io { .. } => Failure::Io(text),
+        E::ScenarioDir(_) | E::Scenario(_) | E::PlotData(_) => Failure::Input(text),
+        _ => Failure::Numerical(text),
+    }
+}
+
+/// The paper study, as `brace paper --out OUT_DIR`: every experiment (Secs 4.1-4.3), the
+/// figures, the tables (data/paper-tables.json) and the report (report.md, index.html), written
+/// into `out_dir`. The scenario files are `scenarios` (a folder holding the paper's
+/// sec4.*.toml), else found as the CLI finds them ($BRACE_SCENARIOS, scenarios/paper in the
+/// working directory or above). Runs with the GIL released, on all cores.
+#[pyfunction]
+#[pyo3(signature = (out_dir, scenarios=None))]
+fn paper(py: Python<'_>, out_dir: PathBuf, scenarios: Option<PathBuf>) -> PyResult<()> {
+    detached(py, move || {
+        let opts = brace_report::paper::Options { scenarios: scenarios.as_deref(), ..Default::default() };
+        brace_report::paper::write(&out_dir, opts).map_err(report_failure)
+    })
+}
+
 /// brace: dynamics of DC-motor-driven robot arms braced on their environment.
 ///
 /// `Robot.from_file(path).dynamics(q, qd, qdd, tau)` gives the joint-space terms;
 /// `Scenario.from_file(path)`, `.set(key, value)` and `.run()` simulate a scenario;
 /// `sweep(scenario, {key: values})` and `optimize(scenario, vary={key: (lo, hi)})` run studies
-/// in parallel. The same computations as the `brace` command-line tool, with the same results.
+/// in parallel; `paper(out_dir)` writes the paper study's report. The same computations as the `brace` command-line tool, with the same results.
 #[pymodule]
 fn _brace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
@@ -784,6 +812,7 @@ fn _brace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RunResult>()?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(paper, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_dynamics, m)?)?;
     for f in [
         wrap_pyfunction!(_sweep_axes, m)?,

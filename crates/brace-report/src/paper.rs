@@ -35,21 +35,27 @@ pub struct Options<'a> {
     pub progress_bar: bool,
     /// Called with each progress line ("  runs: 97 done, 0 failed in 3.00 s"); `&|_| {}` for none.
     pub log: &'a (dyn Fn(&str) + Sync),
+    /// The folder of the paper's scenario files; None: found by [`scenario_dir`].
+    pub scenarios: Option<&'a Path>,
 }
 
 impl Default for Options<'_> {
     fn default() -> Self {
-        Self { progress_bar: false, log: &|_| {} }
+        Self { progress_bar: false, log: &|_| {}, scenarios: None }
     }
 }
 
 /// Run the whole study and write the report into `out` (see the module's documentation for the
-/// layout). The scenario files are found by [`scenario_dir`]. Runs or figures that fail are
+/// layout). The scenario files are `opts.scenarios`, else found by [`scenario_dir`]. Runs or figures that fail are
 /// listed in the report, and then [`Error::Incomplete`] is returned once everything else is written.
 pub fn write(out: &Path, opts: Options) -> Result<()> {
     let log = opts.log;
     let t0 = Instant::now();
-    let scen_dir = jobs::scenario_dir()?;
+    let scen_dir = match opts.scenarios {
+        Some(d) if d.join("sec4.1-braced.toml").is_file() => d.to_path_buf(),
+        Some(d) => return Err(Error::ScenarioDir(format!("scenarios = {} has no sec4.1-braced.toml", d.display()))),
+        None => jobs::scenario_dir()?,
+    };
     let (fig_dir, data_dir, runs_dir) = (out.join("figures"), out.join("data"), out.join("runs"));
     for d in [&fig_dir, &data_dir, &runs_dir] {
         create_dir(d)?;

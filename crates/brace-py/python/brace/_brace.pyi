@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 __version__: str
 __all__ = [
-    "Robot", "Scenario", "RunResult", "sweep", "optimize", "_bench_dynamics", "__version__",
+    "Robot", "Scenario", "RunResult", "sweep", "optimize", "paper", "_bench_dynamics", "__version__",
     "_sweep_axes", "_sweep_check", "_sweep_batch", "_sweep_resume", "_sweep_table", "_optimize_grid", "_optimize_finish",
 ]
 
@@ -138,6 +138,15 @@ def optimize(
     Returns {optimum, value, objective, evaluations, method, trace, metrics} and, with
     pareto=True (one variable), pareto and pareto_sweep. ValueError for a bad key, range,
     objective or unreachable bound; RuntimeError if a simulation fails.
+    """
+
+def paper(out_dir: _StrPath, scenarios: Optional[_StrPath] = None) -> None:
+    """The paper study, as `brace paper --out out_dir`: every experiment, the figures, the tables
+    (data/paper-tables.json) and the report (report.md, index.html); GIL released.
+
+    scenarios: the folder of the paper's scenario files (default: found as the CLI finds them).
+    OSError if a file cannot be written, ValueError if the scenario files are missing or bad,
+    RuntimeError if runs or figures failed (the report is written all the same).
     """
 
 def _bench_dynamics(

@@ -1,7 +1,6 @@
 //! The plots' tests: ranges, ticks, clipping, GIF frames, and every figure on degenerate data.
 
 use super::anim::*;
-use super::charts::*;
 use super::layout::*;
 use super::*;
 use std::f64::consts::PI;
