@@ -92,12 +92,7 @@ const ANIM_TITLE_PX: u32 = 16;
 const ANIM_LEGEND: LegendStyle = LegendStyle { px: LEGEND_PX - 2, horizontal: false };
 
 pub(super) fn write_animation(
-    path: &Path,
-    title: &str,
-    scene: &Scene,
-    frames: &[Frame],
-    bounds: ([f64; 2], [f64; 2]),
-    frame_ms: u32,
+    path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32,
 ) -> Result<()> {
     // The view: the bounds if usable, else everything there is to show.
     let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
@@ -192,10 +187,7 @@ pub(super) fn write_animation(
 }
 
 fn draw_frame<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    st: &Stage,
-    frame: Option<&Frame>,
-    traces: &[Vec<(f64, f64)>],
+    root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>],
 ) -> Result<()> {
     let ink = BITMAP;
     let view = &st.view;

@@ -124,10 +124,7 @@ pub(super) fn plan_line_panel(spec: &PanelSpec, dims: (u32, u32), y_area_min: u3
 }
 
 pub(super) fn draw_line_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    spec: &PanelSpec,
-    plan: &LinePlan,
-    ink: Ink,
+    area: &DrawingArea<DB, Shift>, spec: &PanelSpec, plan: &LinePlan, ink: Ink,
 ) -> Result<()> {
     let LinePlan { runs, view, layout, corner, legend_style } = plan;
     let (view, layout, corner, x_labels) = (*view, *layout, *corner, LINE_X_LABELS);
@@ -170,10 +167,7 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
 }
 
 pub(super) fn draw_styled_runs<DB: DrawingBackend>(
-    chart: &mut Chart2d<DB>,
-    runs: &[Vec<(f64, f64)>],
-    style: Style,
-    colour: RGBColor,
+    chart: &mut Chart2d<DB>, runs: &[Vec<(f64, f64)>], style: Style, colour: RGBColor,
 ) -> Result<()> {
     let line = colour.stroke_width(2);
     for run in runs {
@@ -203,16 +197,10 @@ pub(super) fn draw_styled_runs<DB: DrawingBackend>(
 
 /// Black triangles with their labels beside them (to the left in the right quarter).
 pub(super) fn draw_markers<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &mut Chart2d<DB>,
-    markers: &[Marker],
-    view: &View,
-    ink: Ink,
+    area: &DrawingArea<DB, Shift>, chart: &mut Chart2d<DB>, markers: &[Marker], view: &View, ink: Ink,
 ) -> Result<()> {
     let shown: Vec<&Marker> = markers.iter().filter(|m| view.contains((m.x, m.y))).collect();
-    chart
-        .draw_series(shown.iter().map(|m| TriangleMarker::new((m.x, m.y), 7, BLACK.filled())))
-        .map_err(draw_err)?;
+    chart.draw_series(shown.iter().map(|m| TriangleMarker::new((m.x, m.y), 7, BLACK.filled()))).map_err(draw_err)?;
     let base = area.get_base_pixel();
     for m in shown {
         let (px, py) = chart.backend_coord(&(m.x, m.y));
@@ -475,8 +463,7 @@ impl Figure for HeatFigure<'_> {
             Rectangle::new([(0.0, a), (1.0, b)], viridis((k as f64 + 0.5) / steps as f64).filled())
         }))
         .map_err(draw_err)?;
-        bar.draw_series(std::iter::once(Rectangle::new([(0.0, z0), (1.0, z1)], AXIS.stroke_width(1))))
-            .map_err(draw_err)?;
+        bar.draw_series(std::iter::once(Rectangle::new([(0.0, z0), (1.0, z1)], AXIS.stroke_width(1)))).map_err(draw_err)?;
         let cb_view = View { x: (0.0, 1.0), y: (z0, z1) };
         let ax = AxisText {
             x: None,

@@ -118,12 +118,7 @@ impl Layout {
 
 /// Layout for an axis pair with tick labels over the given ranges.
 pub(super) fn axis_layout(
-    x: (f64, f64),
-    y: (f64, f64),
-    x_labels: usize,
-    y_labels: usize,
-    tick_px: u32,
-    desc_px: u32,
+    x: (f64, f64), y: (f64, f64), x_labels: usize, y_labels: usize, tick_px: u32, desc_px: u32,
 ) -> Layout {
     let tick_h = text_size("0123456789", tick_px).1;
     let desc_h = text_size("Ag", desc_px).1;
@@ -176,10 +171,7 @@ pub(super) type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf6
 /// Grid lines and tick marks without labels (plotters would draw the labels with misplaced
 /// glyphs; [`label_axes`] draws them).
 pub(super) fn draw_grid<DB: DrawingBackend>(
-    chart: &mut Chart2d<DB>,
-    x_labels: usize,
-    y_labels: usize,
-    x_grid: bool,
+    chart: &mut Chart2d<DB>, x_labels: usize, y_labels: usize, x_grid: bool,
 ) -> Result<()> {
     let blank = |_: &f64| String::new();
     let mut mesh = chart.configure_mesh();
@@ -213,11 +205,7 @@ pub(super) struct AxisText<'s> {
 }
 
 pub(super) fn label_axes<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &Chart2d<DB>,
-    view: &View,
-    ax: &AxisText,
-    ink: Ink,
+    area: &DrawingArea<DB, Shift>, chart: &Chart2d<DB>, view: &View, ax: &AxisText, ink: Ink,
 ) -> Result<()> {
     let base = area.get_base_pixel();
     let plot = chart.plotting_area().strip_coord_spec();
@@ -351,21 +339,14 @@ pub(super) fn sample_polylines(runs: &[Vec<(f64, f64)>], view: &View, points_onl
 /// clearance. If every corner covers data and `may_widen`, the y range is widened upwards so the
 /// top band is free and the legend goes top right.
 pub(super) fn place_legend(
-    samples: &[(f64, f64)],
-    view: &mut View,
-    plot_px: (f64, f64),
-    legend: (f64, f64),
-    may_widen: bool,
+    samples: &[(f64, f64)], view: &mut View, plot_px: (f64, f64), legend: (f64, f64), may_widen: bool,
 ) -> Corner {
     use Corner::*;
     let (lw, lh) = (legend.0 / plot_px.0, legend.1 / plot_px.1);
     let (ix, iy) = (LEGEND_INSET / plot_px.0, LEGEND_INSET / plot_px.1);
     let (cx, cy) = (8.0 / plot_px.0, 8.0 / plot_px.1);
     let count = |x0: f64, y0: f64| {
-        samples
-            .iter()
-            .filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy)
-            .count()
+        samples.iter().filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy).count()
     };
     let cands = [
         (UpperRight, 1.0 - ix - lw, 1.0 - iy - lh),
@@ -409,11 +390,7 @@ pub(super) fn draw_glyph<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: G
 
 /// A legend box in a corner of the chart's plot area.
 pub(super) fn draw_legend<DB: DrawingBackend>(
-    chart: &Chart2d<DB>,
-    corner: Corner,
-    entries: &[(&str, Glyph)],
-    ls: LegendStyle,
-    ink: Ink,
+    chart: &Chart2d<DB>, corner: Corner, entries: &[(&str, Glyph)], ls: LegendStyle, ink: Ink,
 ) -> Result<()> {
     if entries.is_empty() {
         return Ok(());

@@ -184,25 +184,14 @@ pub fn line_chart(path_stem: &Path, title: &str, x_label: &str, y_label: &str, s
 /// Like [`line_chart`] but with equal scaling of x and y (a circle looks round), and `markers`
 /// drawn as labelled black triangles. For a hand's path against the desired one.
 pub fn xy_chart(
-    path_stem: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[Series],
-    markers: &[Marker],
+    path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker],
 ) -> Result<()> {
     single_panel(path_stem, title, x_label, y_label, series, markers, true)
 }
 
 /// One untitled panel under the figure's title.
 fn single_panel(
-    path_stem: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[Series],
-    markers: &[Marker],
-    equal_aspect: bool,
+    path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker], equal_aspect: bool,
 ) -> Result<()> {
     let fig = LinesFigure {
         title,
@@ -233,19 +222,11 @@ pub fn multi_panel(path_stem: &Path, title: &str, panels: &[Panel]) -> Result<()
 /// Grouped bar chart: one cluster per category, one bar per group in it (`groups[g].1[c]` is
 /// group g's value for category c). Non-finite values leave a gap. Writes PNG and SVG.
 pub fn bar_chart(
-    path_stem: &Path,
-    title: &str,
-    y_label: &str,
-    categories: &[&str],
-    groups: &[(&str, &[f64])],
+    path_stem: &Path, title: &str, y_label: &str, categories: &[&str], groups: &[(&str, &[f64])],
 ) -> Result<()> {
     for (name, values) in groups {
         if values.len() != categories.len() {
-            bail!(
-                "bar chart {title:?}: group {name:?} has {} values for {} categories",
-                values.len(),
-                categories.len()
-            );
+            bail!("bar chart {title:?}: group {name:?} has {} values for {} categories", values.len(), categories.len());
         }
     }
     write_png_svg(path_stem, FIG_SIZE, &BarFigure { title, y_label, categories, groups })
@@ -256,14 +237,7 @@ pub fn bar_chart(
 /// `z_label`. Non-finite cells are light grey. Writes PNG and SVG.
 #[allow(clippy::too_many_arguments)]
 pub fn heat_map(
-    path_stem: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    z_label: &str,
-    xs: &[f64],
-    ys: &[f64],
-    z: &[Vec<f64>],
+    path_stem: &Path, title: &str, x_label: &str, y_label: &str, z_label: &str, xs: &[f64], ys: &[f64], z: &[Vec<f64>],
 ) -> Result<()> {
     if z.len() != ys.len() {
         bail!("heat map {title:?}: {} rows of z for {} y values", z.len(), ys.len());
@@ -282,12 +256,7 @@ pub fn heat_map(
 /// [ymin, ymax]), widened to equal aspect; invalid bounds are replaced by the data's extent.
 /// Anything outside is clipped. No frames gives a one-frame GIF of the scene.
 pub fn arm_animation(
-    path: &Path,
-    title: &str,
-    scene: &Scene,
-    frames: &[Frame],
-    bounds: ([f64; 2], [f64; 2]),
-    frame_ms: u32,
+    path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32,
 ) -> Result<()> {
     text::ensure_fonts()?;
     create_parent(path)?;

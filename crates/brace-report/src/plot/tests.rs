@@ -295,10 +295,8 @@ fn write_examples(dir: &Path) -> Result<()> {
 
     let xs: Vec<f64> = (0..30).map(|i| 0.2 + i as f64 * 0.02).collect();
     let ys: Vec<f64> = (0..20).map(|j| 0.1 + j as f64 * 0.02).collect();
-    let z: Vec<Vec<f64>> = ys
-        .iter()
-        .map(|y| xs.iter().map(|x| 40.0 * ((x - 0.5f64).powi(2) + (y - 0.3f64).powi(2)) + 1.0).collect())
-        .collect();
+    let z: Vec<Vec<f64>> =
+        ys.iter().map(|y| xs.iter().map(|x| 40.0 * ((x - 0.5f64).powi(2) + (y - 0.3f64).powi(2)) + 1.0).collect()).collect();
     heat_map(
         &dir.join("heat"),
         "Peak current over bracing point",
@@ -332,9 +330,8 @@ fn write_examples(dir: &Path) -> Result<()> {
         &["a", "b", "c"],
         &[("x", &neg_a), ("y", &neg_b)],
     )?;
-    let currents: Vec<Vec<f64>> = (0..4)
-        .map(|j| t.iter().map(|t| (j as f64 + 1.0) * (2.0 * PI * t * (j as f64 + 1.0)).sin()).collect())
-        .collect();
+    let currents: Vec<Vec<f64>> =
+        (0..4).map(|j| t.iter().map(|t| (j as f64 + 1.0) * (2.0 * PI * t * (j as f64 + 1.0)).sin()).collect()).collect();
     let limits: Vec<f64> = t.iter().map(|_| 3.0).collect();
     let panels: Vec<Panel> = (0..4)
         .map(|j| Panel {

@@ -125,11 +125,7 @@ pub(super) fn text_size(text: &str, px: u32) -> (u32, u32) {
 /// Draw `text` anchored at `pos` (relative to `area`). On bitmaps each glyph is drawn on its own,
 /// moved right by its left side bearing, which plotters' ab_glyph renderer drops.
 pub(super) fn put_text<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    text: &str,
-    t: Txt,
-    pos: (i32, i32),
-    ink: Ink,
+    area: &DrawingArea<DB, Shift>, text: &str, t: Txt, pos: (i32, i32), ink: Ink,
 ) -> Result<()> {
     if text.is_empty() {
         return Ok(());
@@ -173,10 +169,7 @@ pub(super) fn put_text<DB: DrawingBackend>(
 
 /// Split a strip off the top of `area` and write `text` centred in it in bold; returns the rest.
 pub(super) fn split_title<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    text: &str,
-    px: u32,
-    ink: Ink,
+    area: &DrawingArea<DB, Shift>, text: &str, px: u32, ink: Ink,
 ) -> Result<DrawingArea<DB, Shift>> {
     let h = px + px / 2 + 8;
     let (top, rest) = area.split_vertically(h);
