@@ -11,7 +11,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::sync::OnceLock;
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
 
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static DEJAVU_SANS_BOLD: &[u8] = include_bytes!("../../assets/DejaVuSans-Bold.ttf");
@@ -34,6 +35,8 @@ pub(super) fn ensure_fonts() -> Result<()> {
 /// What placing glyphs needs of a font, read by ab_glyph (ttf-parser).
 pub(super) struct Metrics {
     font: FontRef<'static>,
+    /// Outline left edges already looked up (ab_glyph builds a glyph's whole outline to give it).
+    x_min: Mutex<HashMap<char, Option<f64>>>,
     /// ab_glyph scales a font so that ascent - descent is the pixel size: that height in font units.
     pub units_per_px_size: f64,
     /// Ascent as a fraction of that size.
@@ -50,12 +53,16 @@ impl Metrics {
         let (asc, desc) = (font.ascent_unscaled() as f64, font.descent_unscaled() as f64);
         let size = (asc - desc).max(1.0);
         let em = font.units_per_em()? as f64;
-        Some(Self { units_per_px_size: size, ascent: asc / size, svg_scale: 1.24 * em / size, font })
+        Some(Self { units_per_px_size: size, ascent: asc / size, svg_scale: 1.24 * em / size, font, x_min: Mutex::default() })
     }
 
     /// The left edge of the glyph's outline in font units; None for a glyph without outline (space).
     pub fn x_min(&self, c: char) -> Option<f64> {
-        self.font.outline(self.font.glyph_id(c)).map(|o| o.bounds.min.x as f64)
+        let look_up = || self.font.outline(self.font.glyph_id(c)).map(|o| o.bounds.min.x as f64);
+        match self.x_min.lock() {
+            Ok(mut known) => *known.entry(c).or_insert_with(look_up),
+            Err(_) => look_up(),
+        }
     }
 }
 
