@@ -127,7 +127,7 @@ pub fn write(out: &Path, opts: Options) -> Result<()> {
         "wall_time_s": wall,
         "threads": threads,
         "runs": runs.done.len(),
-        "failed_runs": runs.failed.iter().map(|(j, e)| serde_json::json!({"name": j.name(), "error": e})).collect::<Vec<_>>(),
+        "failed_runs": runs.failed.iter().map(|(j, e)| serde_json::json!({"name": j.name(), "error": e.to_string()})).collect::<Vec<_>>(),
         "tables": tables_json,
     });
     write_atomic(&data_dir.join("paper-tables.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;

@@ -1,6 +1,6 @@
 //! The runs of the paper study: which scenario file under which overrides, run in parallel.
 
-use crate::{Error, Result};
+use crate::{Context, Error, Result};
 use brace::study::{RunOutput, Scenario, Summary};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -172,7 +172,7 @@ pub struct Done {
 
 pub struct Runs {
     pub done: BTreeMap<Job, Done>,
-    pub failed: Vec<(Job, String)>,
+    pub failed: Vec<(Job, Error)>,
     /// Wall time of all runs, and the sum of the single runs' times (s).
     pub wall: f64,
     pub cpu: f64,
@@ -236,7 +236,7 @@ pub fn run_all(jobs: &[Job], scen_dir: &Path, runs_dir: &Path, progress_bar: boo
             .progress_chars("=> "),
     );
     pb.set_prefix("brace paper");
-    let results: Vec<(Job, std::result::Result<Done, String>)> = jobs
+    let results: Vec<(Job, Result<Done>)> = jobs
         .par_iter()
         .map(|job| {
             let r = run_one(job, scen_dir, runs_dir);
@@ -259,16 +259,16 @@ pub fn run_all(jobs: &[Job], scen_dir: &Path, runs_dir: &Path, progress_bar: boo
     runs
 }
 
-fn run_one(job: &Job, scen_dir: &Path, runs_dir: &Path) -> std::result::Result<Done, String> {
+fn run_one(job: &Job, scen_dir: &Path, runs_dir: &Path) -> Result<Done> {
     let path = scen_dir.join(format!("{}.toml", job.stem));
-    let scenario = Scenario::load(&path, &job.overrides()).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&path, &job.overrides())?;
     let t = Instant::now();
-    let out = brace::study::run(&scenario).map_err(|e| format!("{}: {e}", job.name()))?;
+    let out = brace::study::run(&scenario).with_context(|| job.name())?;
     let secs = t.elapsed().as_secs_f64();
     // Time series only for the Sec 4.1 runs (the figures' data); summaries for every run, so
     // the report stays a few megabytes rather than a hundred.
     let dir = runs_dir.join(job.name());
     let written = if job.stem.starts_with("sec4.1") { crate::files::write_run(&dir, &out, false) } else { crate::files::write_summary(&dir, &out) };
-    written.map_err(|e| format!("{}: {e}", job.name()))?;
+    written.with_context(|| job.name())?;
     Ok(Done { scenario, out, secs })
 }
