@@ -31,7 +31,14 @@ AXES = {"brace.x": "0.5..0.85:8", "path.radius": [0.25, 0.2]}
 @pytest.fixture(scope="module")
 def cluster():
     if not ray.is_initialized():
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        # A fresh machine's first start can time out while Ray lays out its session; once more.
+        try:
+            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        except Exception as e:  # noqa: BLE001 - any failure to start is retried once
+            print(f"ray.init failed ({e!r}); retrying once", file=sys.stderr)
+            ray.shutdown()
+            time.sleep(2.0)
+            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
 
