@@ -170,7 +170,8 @@ impl Controller for PdVoltage {
     }
 
     fn status(&self) -> ControlStatus {
-        ControlStatus { clamped: self.desired.clamped, shortfall: self.desired.shortfall }
+        let d = &self.desired;
+        ControlStatus { clamped: d.clamped, shortfall: d.shortfall, sigma_min: d.sigma_min, stop: d.stop }
     }
 }
 
@@ -181,4 +182,8 @@ pub struct ControlStatus {
     pub clamped: bool,
     /// Distance from the target to the clamped point (m).
     pub shortfall: f64,
+    /// Least singular value of the free joints' hand Jacobian (m; infinite when not computed).
+    pub sigma_min: f64,
+    /// The hand cannot follow the path: the simulator stops with [`crate::sim::SimError::IkStop`].
+    pub stop: bool,
 }

@@ -14,6 +14,7 @@
 
 use crate::algorithms::kinematics::{forward_kinematics, point_jacobian, point_position, point_velocity, update_kinematics};
 use crate::model::{Data, JointKind, Model};
+use crate::redundant_ik::{RedundantIk, RedundantOptions};
 use crate::spatial::{Mat3, Transform, Vec3};
 use crate::trajectory::PathPoint;
 use nalgebra::DVector;
@@ -230,12 +231,17 @@ pub struct DesiredJoints {
     pub clamped: bool,
     /// Distance from the target to the hand at `q_d`, m (planar: 0 unless clamped).
     pub shortfall: f64,
+    /// Least singular value of the free joints' hand Jacobian at `q_d`, m (redundant solver;
+    /// infinite for the others).
+    pub sigma_min: f64,
+    /// The hand cannot follow: `shortfall` beyond the stop distance ([`SubChainIk::with_stop`]).
+    pub stop: bool,
 }
 
 impl DesiredJoints {
     /// Zeroed output for a robot with `n` joints.
     pub fn new(n: usize) -> DesiredJoints {
-        DesiredJoints { q: DVector::zeros(n), qd: DVector::zeros(n), clamped: false, shortfall: 0.0 }
+        DesiredJoints { q: DVector::zeros(n), qd: DVector::zeros(n), clamped: false, shortfall: 0.0, sigma_min: f64::INFINITY, stop: false }
     }
 }
 
@@ -264,6 +270,8 @@ enum Solver {
     /// joint axes in the world.
     Planar { l: [f64; 2], beta0: f64, signs: [f64; 2], elbow_sign: f64 },
     Dls(DlsOptions),
+    /// [`crate::redundant_ik`], its solver in `SubChainIk::redundant`.
+    Redundant,
 }
 
 /// Desired joints of paper Eq (34) for an arm braced on body `k - 1`: joints `0..k` are held at
@@ -290,7 +298,13 @@ pub struct SubChainIk {
     soft_band: f64,
     /// The base of the free pair at `q(0)` and at rest (the nominal reading's), once computed.
     nominal_base: Option<PlanarBase>,
+    redundant: Option<RedundantIk>,
+    /// Shortfall (m) beyond which [`DesiredJoints::stop`] is set (infinite: never).
+    stop_distance: f64,
 }
+
+/// A shortfall below this (m) is round-off, not a target out of reach.
+pub const REACHED: f64 = 1e-9;
 
 /// Where the free planar pair of joints `k, k + 1` starts: the origin of joint `k` and its
 /// velocity (world), and the absolute in-plane angle `alpha` that link `k` has at `q_k = 0`, with
@@ -361,7 +375,11 @@ impl SubChainIk {
                 let theta2 = wrap_pi(beta0 + signs[1] * q0[k + 1]);
                 Solver::Planar { l, beta0, signs, elbow_sign: if theta2 < 0.0 { -1.0 } else { 1.0 } }
             }
-            None => Solver::Dls(DlsOptions::default()),
+            None => Solver::Redundant,
+        };
+        let redundant = match solver {
+            Solver::Redundant => Some(RedundantIk::new(model, k..hand_body + 1, hand_body, hand_point, RedundantOptions::default())?),
+            _ => None,
         };
         Ok(SubChainIk {
             n,
@@ -375,6 +393,8 @@ impl SubChainIk {
             solver,
             soft_band: 0.0,
             nominal_base: None,
+            redundant,
+            stop_distance: f64::INFINITY,
         })
     }
 
@@ -410,7 +430,29 @@ impl SubChainIk {
             return Err(format!("ik: dls tol = {} must be positive and finite", options.tol));
         }
         self.solver = Solver::Dls(options);
+        self.redundant = None;
         Ok(self)
+    }
+
+    /// Settings of the redundant solver (used for every sub-chain that is not a planar pair).
+    pub fn with_redundant(mut self, options: RedundantOptions) -> Result<SubChainIk, String> {
+        options.validate()?;
+        if let Some(r) = &mut self.redundant {
+            r.opts = options;
+        }
+        Ok(self)
+    }
+
+    /// Set [`DesiredJoints::stop`] when the hand falls more than `distance` (m) short of the
+    /// target: out of reach, or damped at a singular pose it cannot pass.
+    pub fn with_stop(mut self, distance: f64) -> SubChainIk {
+        self.stop_distance = if distance.is_nan() { f64::INFINITY } else { distance };
+        self
+    }
+
+    /// The redundant solver, when it is the one used.
+    pub fn redundant(&self) -> Option<&RedundantIk> {
+        self.redundant.as_ref()
     }
 
     /// The free joints `k..=hand_body`.
@@ -427,7 +469,7 @@ impl SubChainIk {
     pub fn link_lengths(&self) -> Option<[f64; 2]> {
         match self.solver {
             Solver::Planar { l, .. } => Some(l),
-            Solver::Dls(_) => None,
+            Solver::Dls(_) | Solver::Redundant => None,
         }
     }
 
@@ -435,7 +477,7 @@ impl SubChainIk {
     pub fn elbow_sign(&self) -> Option<f64> {
         match self.solver {
             Solver::Planar { elbow_sign, .. } => Some(elbow_sign),
-            Solver::Dls(_) => None,
+            Solver::Dls(_) | Solver::Redundant => None,
         }
     }
 
@@ -584,6 +626,7 @@ impl SubChainIk {
         out.qd[k + 1] = signs[1] * rates[1];
         out.clamped = clamped;
         out.shortfall = shortfall;
+        out.stop = shortfall > self.stop_distance;
     }
 
     /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.
@@ -643,7 +686,27 @@ impl SubChainIk {
                 out.clamped = clamped;
                 out.shortfall = residual;
             }
+            Solver::Redundant => {
+                out.q.copy_from(&self.q0);
+                out.qd.fill(0.0);
+                for j in k..n {
+                    self.q_buf[j] = if self.free.contains(&j) { self.warm[j] } else { self.q0[j] };
+                    self.qd_buf[j] = 0.0;
+                }
+                let Some(r) = self.redundant.as_mut() else { return Err("ik: the redundant solver is missing".into()) };
+                let sol = r.solve(model, data, &mut self.q_buf, &self.q0, &target.pos);
+                r.rate(data, &self.q_buf, &mut self.qd_buf, &target.vel);
+                for j in self.free.clone() {
+                    self.warm[j] = self.q_buf[j];
+                    out.q[j] = self.q_buf[j];
+                    out.qd[j] = self.qd_buf[j];
+                }
+                out.clamped = sol.limited || !sol.converged || sol.residual > REACHED;
+                out.shortfall = sol.residual;
+                out.sigma_min = sol.sigma_min;
+            }
         }
+        out.stop = out.shortfall > self.stop_distance;
         Ok(())
     }
 }

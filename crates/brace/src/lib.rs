@@ -23,6 +23,7 @@ pub mod ik;
 pub mod linalg;
 pub mod metrics;
 pub mod model;
+pub mod redundant_ik;
 pub mod sim;
 pub mod spatial;
 pub mod study;

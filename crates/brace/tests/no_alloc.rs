@@ -44,7 +44,8 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper").join(name);
+    let dir = if name.starts_with("sec") { "../../scenarios/paper" } else { "../../scenarios/spatial" };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir).join(name);
     let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     Scenario::load(&path, &overrides).unwrap()
 }
@@ -69,16 +70,18 @@ fn allocations_of_steps(s: &Scenario, steps: usize) -> [usize; 2] {
     }
     stages.k[0].copy_from(&f0);
     let mut out = [0; 2];
+    // arm7's motors (L / R = 2 ms) need short fixed steps.
+    let (h_rk4, h_dopri) = if n == 7 { (1e-4, 1e-4) } else { (1e-2, 1e-3) };
     for (m, adaptive) in [false, true].into_iter().enumerate() {
         let before = allocations();
         let mut t = 0.0;
         for _ in 0..steps {
             if adaptive {
-                stages.dopri(&mut sys, t, &y, 1e-3, &mut y_new).unwrap();
+                stages.dopri(&mut sys, t, &y, h_dopri, &mut y_new).unwrap();
             } else {
-                stages.rk4(&mut sys, t, &y, 1e-2, &mut y_new).unwrap();
+                stages.rk4(&mut sys, t, &y, h_rk4, &mut y_new).unwrap();
             }
-            t += if adaptive { 1e-3 } else { 1e-2 };
+            t += if adaptive { h_dopri } else { h_rk4 };
             sys.eval(t, &y_new, &mut f0).unwrap();
             stages.k[0].copy_from(&f0);
             y.copy_from(&y_new);
@@ -90,13 +93,15 @@ fn allocations_of_steps(s: &Scenario, steps: usize) -> [usize; 2] {
 
 #[test]
 fn rk4_and_dormand_prince_steps_allocate_nothing() {
-    let cases: [(&str, &[(&str, &str)]); 6] = [
+    let cases: [(&str, &[(&str, &str)]); 7] = [
         ("sec4.1-braced.toml", &[]),
         ("sec4.1-unbraced.toml", &[]),
         ("sec4.2-condition-1.toml", &[]),
         ("sec4.3-farthest-r0.30.toml", &[]),
         ("sec4.1-braced.toml", &[("controller.reading", "nominal")]),
         ("sec4.1-braced.toml", &[("contact.law", "coulomb"), ("dynamics.solver", "augmented"), ("dynamics.mass_matrix", "unit-vector")]),
+        // The redundant IK of a spatial arm near a singular pose (damped, Newton, exact rate).
+        ("arm7-singular-circle.toml", &[]),
     ];
     for (name, overrides) in cases {
         let s = scenario(name, overrides);

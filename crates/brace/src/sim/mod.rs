@@ -113,6 +113,12 @@ pub enum SimError {
          integrate in bounded work (q = {q:?}); raise integrator.max_steps, loosen integrator.rtol/atol, or shorten duration"
     )]
     StepBudget { t: f64, h: f64, duration: f64, budget: u64, steps: usize, rejected: usize, q: Vec<f64> },
+    #[error(
+        "at t = {t:.6} s the hand cannot follow the path: the target is out of reach or at a singular pose of the free \
+         joints, and the IK leaves the hand {shortfall:.4e} m from it (least singular value of their hand Jacobian \
+         {sigma_min:.3e} m; q = {q:?}); move the path or the bracing, or raise controller.ik_stop"
+    )]
+    IkStop { t: f64, shortfall: f64, sigma_min: f64, q: Vec<f64> },
     #[error("invalid options: {0}")]
     Options(String),
     #[error("at t = {t:.6} s the state is not finite (q = {q:?})")]
@@ -426,6 +432,12 @@ pub fn simulate<C: Controller>(
         };
         let t_step = t + step_h;
         track_gap(sys, &mut stats);
+        // The workspace holds the step's end: the controller's status there.
+        let status = sys.controller.status();
+        if status.stop {
+            let q = y_new.rows_range(l.q()).iter().copied().collect();
+            return Err(SimError::IkStop { t: t_step, shortfall: status.shortfall, sigma_min: status.sigma_min, q });
+        }
         // Slipping contacts follow the sliding velocity from step to step: the slip-to-stick event
         // tests v_t . d with d the direction at the step's start, so a 2D slip whose direction
         // turns as it decays to rest still ends in a located event (read here, where the

@@ -30,6 +30,10 @@ pub struct ScenarioFile {
     pub description: Option<String>,
     /// Robot file, relative to the scenario file.
     pub robot: String,
+    /// A URDF robot's sidecar (motors, points, gravity), relative to the scenario file, instead
+    /// of the `NAME.sidecar.toml` beside the URDF: one URDF, several motor fits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_sidecar: Option<String>,
     /// Simulated time (s).
     pub duration: f64,
     /// Recorder rate (Hz).
@@ -151,7 +155,20 @@ pub struct ControllerSpec {
     /// (m); 0 clamps hard (infinite desired rates at the boundary).
     #[serde(default = "default_band")]
     pub ik_soft_band: f64,
+    /// Spatial sub-chains (the redundant IK, crate::redundant_ik): the damping at a singular pose
+    /// (m, default 0.02) and the least singular value below which it sets in (m, default 0.02).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_damping: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_sigma: Option<f64>,
+    /// Stop the run when the hand falls this far (m) short of its target (default: 0.05 for
+    /// spatial sub-chains, never for the planar pair, whose clamp is exact and reported).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_stop: Option<f64>,
 }
+
+/// Default of `controller.ik_stop` for spatial sub-chains (m).
+pub const DEFAULT_IK_STOP: f64 = 0.05;
 
 fn default_band() -> f64 {
     0.01
@@ -285,7 +302,8 @@ impl Scenario {
             return Err(err(format!("controller.type = \"{}\" is unknown: use \"pd-voltage\"", file.controller.kind)));
         }
         let robot_path = dir.join(&file.robot);
-        let model = crate::model::load_robot(&robot_path).map_err(|e| err(format!("robot: {e}")))?;
+        let sidecar_path = file.robot_sidecar.as_ref().map(|s| dir.join(s));
+        let model = crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()).map_err(|e| err(format!("robot: {e}")))?;
         let n = model.nv();
         let kp = file.controller.kp.expand(n, "controller.kp").map_err(err)?;
         let kd = file.controller.kd.expand(n, "controller.kd").map_err(err)?;
@@ -338,6 +356,20 @@ impl Scenario {
             .clone();
         let mut data = Data::new(&model);
 
+        let ik_opts = crate::redundant_ik::RedundantOptions {
+            damping: file.controller.ik_damping.unwrap_or(crate::redundant_ik::RedundantOptions::default().damping),
+            sigma: file.controller.ik_sigma.unwrap_or(crate::redundant_ik::RedundantOptions::default().sigma),
+            ..Default::default()
+        };
+        let finish_ik = |ik: SubChainIk| -> Result<SubChainIk, ScenarioError> {
+            let spatial = ik.redundant().is_some();
+            let ik = ik.with_soft_band(file.controller.ik_soft_band).with_redundant(ik_opts).map_err(err)?;
+            Ok(match (file.controller.ik_stop, spatial) {
+                (Some(d), _) => ik.with_stop(d),
+                (None, true) => ik.with_stop(DEFAULT_IK_STOP),
+                (None, false) => ik,
+            })
+        };
         // Initial pose.
         let (q0, ik) = match (&file.brace, &file.initial) {
             (Some(_), Some(_)) => return Err(err("give either `brace.x` or `initial.q`, not both".into())),
@@ -351,7 +383,7 @@ impl Scenario {
                     return Err(err(format!("initial.q[{i}] is not finite")));
                 }
                 let ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, &q0).map_err(err)?;
-                (nalgebra::DVector::from_vec(q0), ik.with_soft_band(file.controller.ik_soft_band))
+                (nalgebra::DVector::from_vec(q0), finish_ik(ik)?)
             }
             (Some(b), None) => {
                 let height_surface = contacts.first().map(|c| c.surface).or(file.contact.as_ref().map(|c| c.surface)).unwrap_or(table());
@@ -370,7 +402,7 @@ impl Scenario {
                         file.reach_margin
                     )));
                 }
-                (ik.q0().clone(), ik.with_soft_band(file.controller.ik_soft_band))
+                (ik.q0().clone(), finish_ik(ik)?)
             }
         };
 
@@ -515,6 +547,11 @@ fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
         within("path.period", period, MIN_PERIOD, false, MAX_PERIOD, "s")?;
     }
     within("controller.ik_soft_band", file.controller.ik_soft_band, 0.0, false, MAX_MARGIN, "m")?;
+    for (name, v) in [("controller.ik_damping", file.controller.ik_damping), ("controller.ik_sigma", file.controller.ik_sigma), ("controller.ik_stop", file.controller.ik_stop)] {
+        if let Some(v) = v {
+            within(name, v, 0.0, false, MAX_MARGIN, "m")?;
+        }
+    }
     for (name, g) in [("controller.kp", &file.controller.kp), ("controller.kd", &file.controller.kd)] {
         let v: &[f64] = match g {
             Gains::All(x) => std::slice::from_ref(x),

@@ -402,7 +402,11 @@ impl Spec {
     pub fn new(plan: &Plan, first: &Scenario, shard: Shard) -> Result<Spec, SweepError> {
         let read = |p: &Path| std::fs::read(p).map_err(|e| storage(p, e));
         let h = fnv1a(&read(&plan.scenario)?, 0xcbf2_9ce4_8422_2325);
-        let h = fnv1a(&read(&first.robot_path)?, fnv1a(&[0], h));
+        let mut h = fnv1a(&read(&first.robot_path)?, fnv1a(&[0], h));
+        if let Some(sidecar) = &first.file.robot_sidecar {
+            let dir = plan.scenario.parent().unwrap_or(Path::new("."));
+            h = fnv1a(&read(&dir.join(sidecar))?, fnv1a(&[1], h));
+        }
         Ok(Spec {
             format: 2,
             scenario: plan.scenario.display().to_string(),
