@@ -1007,7 +1007,7 @@ mod tests {
         let (l1, l2) = (0.5, 0.4);
         let base = |t: f64| Vec3::new(0.1 + 0.05 * (2.0 * t).sin(), -0.1 + 0.08 * t, 0.0);
         let base_vel = |t: f64| Vec3::new(0.1 * (2.0 * t).cos(), 0.08, 0.0);
-        let path = Path::Circle { center: Vec3::new(0.6, 0.3, 0.0), radius: 0.15, period: 2.0, phase: 0.4 };
+        let path = Path::Circle { center: Vec3::new(0.6, 0.3, 0.0), radius: 0.15, period: 2.0, phase: 0.4, normal: None, start: None };
         let h = 1e-6;
         for sign in [1.0, -1.0] {
             for k in 0..100 {
@@ -1063,7 +1063,7 @@ mod tests {
         let (l1, l2) = (0.5, 0.3);
         let base = |t: f64| Vec3::new(0.05 * t, 0.02 * t * t, 0.0);
         let base_vel = |t: f64| Vec3::new(0.05, 0.04 * t, 0.0);
-        let path = Path::Circle { center: Vec3::new(0.3, 0.2, 0.0), radius: 1.5, period: 3.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.3, 0.2, 0.0), radius: 1.5, period: 3.0, phase: 0.0, normal: None, start: None };
         let h = 1e-6;
         for k in 0..50 {
             let t = 0.05 * k as f64;
@@ -1108,7 +1108,7 @@ mod tests {
                 // Table 1's branch: q4 < 0; the free angles are placeholders.
                 let q0 = [q1 * PI, -2.0 * q1 * PI, 0.75 * PI, -0.5 * PI];
                 let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &q0).unwrap();
-                let start = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: r, period: 5.0, phase: 0.0 }.start();
+                let start = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: r, period: 5.0, phase: 0.0, normal: None, start: None }.start();
                 assert_eq!(start, Vec3::new(0.95 + r, 0.5, 0.0));
                 let (clamped, shortfall) = ik.place_initial(&model, &mut data, start).unwrap();
                 assert!(!clamped && shortfall == 0.0, "q1 {q1}pi r {r}");
@@ -1133,7 +1133,7 @@ mod tests {
         let model = robot("paper-4link.toml");
         let mut data = Data::new(&model);
         let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap();
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         // Unbraced: the elbow sags and swings.
         let qb = |t: f64| [PAPER_Q[0] - 0.1 * t + 0.02 * (3.0 * t).sin(), PAPER_Q[1] + 0.15 * t];
         let qbd = |t: f64| [-0.1 + 0.06 * (3.0 * t).cos(), 0.15];
@@ -1257,7 +1257,7 @@ mod tests {
         let mut data = Data::new(&model);
         let mut analytic = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap();
         let mut numeric = analytic.clone().with_dls(DlsOptions { lambda: 1e-4, iters: 100, tol: 1e-12 }).unwrap();
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
         let qbd = [0.05, -0.1, 0.0, 0.0];
         for k in 0..50 {
@@ -1274,7 +1274,7 @@ mod tests {
         let model = robot("paper-4link.toml");
         let (mut data, mut kin) = (Data::new(&model), Data::new(&model));
         let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(0.01);
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         let mut rng = Rng(7);
         let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
         let mut in_reach = 0;

@@ -1,10 +1,13 @@
 //! Desired hand paths `r_d(t)`: the circle of paper Eq (32) and (40)-(41), a line traced back and
 //! forth, a figure-eight, and C1 waypoints (from a scenario or a CSV file).
 //!
-//! The paper's arm moves in the x-y plane, so the analytic paths lie in the plane `z = center.z`
-//! (or the line's own 3D segment). [`Path::sample`] gives the position and its exact first and
-//! second time derivatives; it allocates nothing and never panics, so the simulator may call it at
-//! every integrator stage.
+//! The paper's arm moves in the x-y plane, so by default the circle and the figure-eight lie in the
+//! plane `z = center.z`; with `normal` (and optionally `start`, the direction from the centre to
+//! the starting point) they lie in any plane. The line and the waypoints are 3D. `strokes` is a
+//! hand path on a surface itself: polylines in a plane's `(u, v)` coordinates, joined by pen-up
+//! moves, timed by a speed (writing on a table). [`Path::sample`] gives the position and its exact
+//! first and second time derivatives; it allocates nothing and never panics, so the simulator may
+//! call it at every integrator stage.
 //!
 //! In a scenario file the path is a table tagged by `type`:
 //! ```toml
@@ -54,6 +57,13 @@ pub enum Path {
         period: f64,
         #[serde(default, with = "crate::units::num_serde")]
         phase: f64,
+        /// Normal of the circle's plane (counter-clockwise about it); none: +z, the paper's plane.
+        #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        normal: Option<Vec3>,
+        /// Direction from the centre to the point at `phase = 0` (projected onto the plane); none:
+        /// the world axis least aligned with the normal (+x for the paper's plane).
+        #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        start: Option<Vec3>,
     },
     /// Back and forth along a segment, at rest at both ends:
     /// `r = from + (to - from) (1 - cos(2 pi t / T)) / 2`; starts at `from`, reaches `to` at `T/2`.
@@ -77,6 +87,11 @@ pub enum Path {
         height: f64,
         #[serde(with = "crate::units::num_serde")]
         period: f64,
+        /// As the circle's: the plane (`width` along `start`, `height` along `normal x start`).
+        #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        normal: Option<Vec3>,
+        #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        start: Option<Vec3>,
     },
     /// Piecewise cubic Hermite through `points[i]` at `times[i]`, C1, with monotone (PCHIP,
     /// Fritsch-Carlson) tangents per coordinate so that no segment overshoots its end points, and
@@ -87,6 +102,54 @@ pub enum Path {
         #[serde(with = "vec3_list_serde")]
         points: Vec<Vec3>,
     },
+    /// Writing on a plane: `strokes[k]` is a polyline of `(u, v)` points (m) in the plane through
+    /// `origin` with unit normal `normal`, `u` along `u_axis` (projected; default as the circle's
+    /// `start`) and `v = normal x u`. Each straight piece is traced with the minimum-jerk profile
+    /// `s = 10 tau^3 - 15 tau^4 + 6 tau^5` (at rest, with zero acceleration, at every vertex, so
+    /// the path is C2) in `length / speed`; between strokes the pen moves from the end of one to
+    /// the start of the next along the same profile, raised by `lift (4 s (1 - s))` along the
+    /// normal, in `(distance + 2 lift) / travel_speed` (default `speed`). Starts at the first
+    /// point at `t = 0`; held at the last point after the end ([`Path::duration`]).
+    Strokes {
+        #[serde(with = "vec3_serde")]
+        origin: Vec3,
+        #[serde(with = "vec3_serde")]
+        normal: Vec3,
+        #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        u_axis: Option<Vec3>,
+        strokes: Vec<Vec<[f64; 2]>>,
+        #[serde(with = "crate::units::num_serde")]
+        speed: f64,
+        #[serde(default)]
+        lift: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        travel_speed: Option<f64>,
+    },
+}
+
+/// An orthonormal basis `(u, v)` of the plane with normal `n`, `u` along `start` projected onto
+/// the plane, or along the world axis least aligned with `n` (the first of x, y, z on a tie).
+/// `n` is normalised; none gives the paper's plane (+x, +y). Degenerate input gives the paper's.
+pub fn plane_basis(normal: Option<Vec3>, start: Option<Vec3>) -> (Vec3, Vec3, Vec3) {
+    let Some(n) = normal.and_then(|n| n.try_normalize(1e-12)) else { return (Vec3::x(), Vec3::y(), Vec3::z()) };
+    let pick = |d: Vec3| (d - n * n.dot(&d)).try_normalize(1e-9);
+    let u = start.and_then(pick).or_else(|| {
+        let a = n.abs();
+        let axis = if a.x <= a.y && a.x <= a.z { Vec3::x() } else if a.y <= a.z { Vec3::y() } else { Vec3::z() };
+        pick(axis)
+    });
+    match u {
+        Some(u) => (u, n.cross(&u), n),
+        None => (Vec3::x(), Vec3::y(), Vec3::z()),
+    }
+}
+
+/// Minimum-jerk profile on [0, 1]: `(s, ds/dtau, d2s/dtau2)`.
+#[inline]
+fn min_jerk(tau: f64) -> (f64, f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    let (t2, t3) = (t * t, t * t * t);
+    (t3 * (10.0 - 15.0 * t + 6.0 * t2), 30.0 * t2 * (1.0 - 2.0 * t + t2), 60.0 * t * (1.0 - 3.0 * t + 2.0 * t2))
 }
 
 impl Path {
@@ -96,7 +159,7 @@ impl Path {
     /// meaningless but never panicking results (an empty waypoint list gives the origin).
     pub fn sample(&self, t: f64) -> PathPoint {
         match self {
-            Path::Circle { center, radius, period, phase } => {
+            Path::Circle { center, radius, period, phase, normal: None, start: None } => {
                 let w = 2.0 * PI / period;
                 let (s, c) = (w * t + phase).sin_cos();
                 PathPoint {
@@ -105,29 +168,59 @@ impl Path {
                     acc: Vec3::new(-radius * w * w * c, -radius * w * w * s, 0.0),
                 }
             }
+            Path::Circle { center, radius, period, phase, normal, start } => {
+                let (u, v, _) = plane_basis(*normal, *start);
+                let w = 2.0 * PI / period;
+                let (s, c) = (w * t + phase).sin_cos();
+                PathPoint {
+                    pos: center + (u * c + v * s) * *radius,
+                    vel: (v * c - u * s) * (radius * w),
+                    acc: (u * c + v * s) * (-radius * w * w),
+                }
+            }
             Path::Line { from, to, period } => {
                 let w = 2.0 * PI / period;
                 let (s, c) = (w * t).sin_cos();
                 let d = to - from;
                 PathPoint { pos: from + d * (0.5 * (1.0 - c)), vel: d * (0.5 * w * s), acc: d * (0.5 * w * w * c) }
             }
-            Path::FigureEight { center, width, height, period } => {
+            Path::FigureEight { center, width, height, period, normal, start } => {
+                let (u, v, _) = plane_basis(*normal, *start);
                 let w = 2.0 * PI / period;
                 let (s1, c1) = (w * t).sin_cos();
                 let (s2, c2) = (2.0 * w * t).sin_cos();
-                PathPoint {
-                    pos: center + Vec3::new(width * s1, height * s2, 0.0),
-                    vel: Vec3::new(width * w * c1, 2.0 * height * w * c2, 0.0),
-                    acc: Vec3::new(-width * w * w * s1, -4.0 * height * w * w * s2, 0.0),
+                let (pu, pv) = (width * s1, height * s2);
+                let (vu, vv) = (width * w * c1, 2.0 * height * w * c2);
+                let (au, av) = (-width * w * w * s1, -4.0 * height * w * w * s2);
+                if normal.is_none() && start.is_none() {
+                    // The paper's plane, written out (as before planes were added).
+                    return PathPoint { pos: center + Vec3::new(pu, pv, 0.0), vel: Vec3::new(vu, vv, 0.0), acc: Vec3::new(au, av, 0.0) };
                 }
+                PathPoint { pos: center + u * pu + v * pv, vel: u * vu + v * vv, acc: u * au + v * av }
             }
             Path::Waypoints { times, points } => sample_waypoints(times, points, t),
+            Path::Strokes { origin, normal, u_axis, strokes, speed, lift, travel_speed } => {
+                sample_strokes(origin, normal, *u_axis, strokes, *speed, *lift, travel_speed.unwrap_or(*speed), t)
+            }
         }
     }
 
     /// The desired position at `t = 0`, where the hand should start.
     pub fn start(&self) -> Vec3 {
         self.sample(0.0).pos
+    }
+
+    /// When a path that ends comes to rest for good (waypoints, strokes); `None` for the
+    /// periodic ones.
+    pub fn duration(&self) -> Option<f64> {
+        match self {
+            Path::Waypoints { times, .. } => times.last().copied(),
+            Path::Strokes { origin, normal, u_axis, strokes, speed, lift, travel_speed } => {
+                let end = stroke_pieces(origin, normal, *u_axis, strokes, *speed, *lift, travel_speed.unwrap_or(*speed), |_| false);
+                Some(end)
+            }
+            _ => None,
+        }
     }
 
     /// Check the parameters; the message names the field (`path.radius`, `path.times[3]`, ...).
@@ -153,25 +246,68 @@ impl Path {
                 Err(format!("path.{field} = {v} must be finite and >= 0 ({unit})"))
             }
         }
+        fn plane(normal: &Option<Vec3>, start: &Option<Vec3>, start_name: &str) -> Result<(), String> {
+            if let Some(n) = normal {
+                finite_vec("normal", n)?;
+                if !(n.norm() > 1e-12) {
+                    return Err("path.normal = [0, 0, 0] has no direction: give the plane's normal".into());
+                }
+            }
+            if let Some(d) = start {
+                finite_vec(start_name, d)?;
+                let n = normal.unwrap_or(Vec3::z()).normalize();
+                if !((d - n * n.dot(d)).norm() > 1e-9 * d.norm().max(1e-300)) || d.norm() == 0.0 {
+                    return Err(format!(
+                        "path.{start_name} = [{}, {}, {}] has no direction in the path's plane (it is zero or along the normal): give a direction in the plane",
+                        d.x, d.y, d.z
+                    ));
+                }
+            }
+            Ok(())
+        }
         match self {
-            Path::Circle { center, radius, period, phase } => {
+            Path::Circle { center, radius, period, phase, normal, start } => {
                 finite_vec("center", center)?;
                 positive("radius", *radius, "m")?;
                 positive("period", *period, "s")?;
                 if !phase.is_finite() {
                     return Err(format!("path.phase = {phase} is not finite (rad)"));
                 }
+                plane(normal, start, "start")?;
             }
             Path::Line { from, to, period } => {
                 finite_vec("from", from)?;
                 finite_vec("to", to)?;
                 positive("period", *period, "s")?;
             }
-            Path::FigureEight { center, width, height, period } => {
+            Path::FigureEight { center, width, height, period, normal, start } => {
                 finite_vec("center", center)?;
                 nonneg("width", *width, "m")?;
                 nonneg("height", *height, "m")?;
                 positive("period", *period, "s")?;
+                plane(normal, start, "start")?;
+            }
+            Path::Strokes { origin, normal, u_axis, strokes, speed, lift, travel_speed } => {
+                finite_vec("origin", origin)?;
+                plane(&Some(*normal), u_axis, "u_axis")?;
+                positive("speed", *speed, "m/s")?;
+                nonneg("lift", *lift, "m")?;
+                if let Some(v) = travel_speed {
+                    positive("travel_speed", *v, "m/s")?;
+                }
+                if strokes.is_empty() {
+                    return Err("path.strokes is empty: give at least one stroke, a list of [u, v] points".into());
+                }
+                for (k, stroke) in strokes.iter().enumerate() {
+                    if stroke.is_empty() {
+                        return Err(format!("path.strokes[{k}] has no points: give at least one [u, v] point"));
+                    }
+                    for (i, p) in stroke.iter().enumerate() {
+                        if !p.iter().all(|x| x.is_finite()) {
+                            return Err(format!("path.strokes[{k}][{i}] = [{}, {}] is not finite", p[0], p[1]));
+                        }
+                    }
+                }
             }
             Path::Waypoints { times, points } => {
                 if times.len() != points.len() {
@@ -279,6 +415,101 @@ impl Path {
     }
 }
 
+/// One straight piece of a strokes path: from `a` to `b` in `[t0, t0 + dt]`, raised by
+/// `lift 4 s (1 - s)` along `n` (a pen-up move) or not.
+#[derive(Clone, Copy)]
+struct Piece {
+    a: Vec3,
+    b: Vec3,
+    t0: f64,
+    dt: f64,
+    lift: f64,
+}
+
+/// Walk the pieces of a strokes path in order, calling `f` on each until it returns true; returns
+/// the end time of the last piece walked. Allocates nothing.
+#[allow(clippy::too_many_arguments)]
+fn stroke_pieces(
+    origin: &Vec3,
+    normal: &Vec3,
+    u_axis: Option<Vec3>,
+    strokes: &[Vec<[f64; 2]>],
+    speed: f64,
+    lift: f64,
+    travel_speed: f64,
+    mut f: impl FnMut(&Piece) -> bool,
+) -> f64 {
+    let (u, v, _) = plane_basis(Some(*normal), u_axis);
+    let at = |p: &[f64; 2]| origin + u * p[0] + v * p[1];
+    let mut t = 0.0;
+    let mut last: Option<Vec3> = None;
+    for stroke in strokes {
+        let Some(first) = stroke.first() else { continue };
+        let start = at(first);
+        if let Some(prev) = last {
+            // Pen up from the last stroke's end to this one's start.
+            let dt = ((start - prev).norm() + 2.0 * lift) / travel_speed;
+            if dt > 0.0 {
+                let piece = Piece { a: prev, b: start, t0: t, dt, lift };
+                if f(&piece) {
+                    return t + dt;
+                }
+                t += dt;
+            }
+        }
+        let mut prev = start;
+        for p in &stroke[1..] {
+            let b = at(p);
+            let dt = (b - prev).norm() / speed;
+            if dt > 0.0 {
+                let piece = Piece { a: prev, b, t0: t, dt, lift: 0.0 };
+                if f(&piece) {
+                    return t + dt;
+                }
+                t += dt;
+            }
+            prev = b;
+        }
+        last = Some(prev);
+    }
+    t
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sample_strokes(origin: &Vec3, normal: &Vec3, u_axis: Option<Vec3>, strokes: &[Vec<[f64; 2]>], speed: f64, lift: f64, travel_speed: f64, t: f64) -> PathPoint {
+    let n = normal.try_normalize(1e-12).unwrap_or(Vec3::z());
+    let mut out: Option<PathPoint> = None;
+    let mut end = None;
+    stroke_pieces(origin, normal, u_axis, strokes, speed, lift, travel_speed, |p| {
+        end = Some(p.b);
+        if t < p.t0 + p.dt {
+            let tau = (t - p.t0) / p.dt;
+            let (s, ds, dds) = min_jerk(tau);
+            let (sd, sdd) = (ds / p.dt, dds / (p.dt * p.dt));
+            let d = p.b - p.a;
+            // Lift h(s) = 4 lift s (1 - s): h' = 4 lift (1 - 2 s), h'' = -8 lift.
+            let (h, dh, ddh) = (4.0 * p.lift * s * (1.0 - s), 4.0 * p.lift * (1.0 - 2.0 * s), -8.0 * p.lift);
+            out = Some(PathPoint {
+                pos: p.a + d * s + n * h,
+                vel: (d + n * dh) * sd,
+                acc: (d + n * dh) * sdd + n * (ddh * sd * sd),
+            });
+            return true;
+        }
+        false
+    });
+    let (u, v, _) = plane_basis(Some(*normal), u_axis);
+    let at = |p: &[f64; 2]| origin + u * p[0] + v * p[1];
+    if !(t >= 0.0) {
+        return PathPoint::at_rest(strokes.iter().find_map(|s| s.first()).map(at).unwrap_or(*origin));
+    }
+    if let Some(p) = out {
+        return p;
+    }
+    // After the end (or strokes of single points): at rest at the last point.
+    PathPoint::at_rest(end.or_else(|| strokes.iter().rev().find_map(|s| s.last()).map(at)).unwrap_or(*origin))
+}
+
 /// PCHIP tangent of one coordinate at waypoint `i`: zero at the ends (the path rests there) and
 /// where the neighbouring secants differ in sign; else the weighted harmonic mean of the secants.
 fn pchip_tangent(times: &[f64], values: impl Fn(usize) -> f64, i: usize) -> f64 {
@@ -335,6 +566,24 @@ fn sample_waypoints(times: &[f64], points: &[Vec3], t: f64) -> PathPoint {
 
 use crate::units::Num as Scalar;
 
+/// An optional `[x, y, z]` (or `[x, y]`).
+mod opt_vec3_serde {
+    use super::{Scalar, Vec3};
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Option<Vec3>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => super::vec3_serde::serialize(v, s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec3>, D::Error> {
+        let v = Vec::<Scalar>::deserialize(d)?;
+        super::vec3_serde::from_components(&v).map(Some).map_err(D::Error::custom)
+    }
+}
+
 /// `[x, y, z]` or `[x, y]` (z = 0).
 mod vec3_serde {
     use super::{Scalar, Vec3};
@@ -382,10 +631,27 @@ mod tests {
 
     fn all_paths() -> Vec<Path> {
         vec![
-            Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 },
-            Path::Circle { center: Vec3::new(-0.3, 0.2, 0.1), radius: 0.1, period: 2.0, phase: 1.3 },
+            Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None },
+            Path::Circle { center: Vec3::new(-0.3, 0.2, 0.1), radius: 0.1, period: 2.0, phase: 1.3, normal: None, start: None },
             Path::Line { from: Vec3::new(0.8, 0.3, 0.0), to: Vec3::new(1.1, 0.7, 0.2), period: 3.0 },
-            Path::FigureEight { center: Vec3::new(0.9, 0.5, 0.0), width: 0.2, height: 0.1, period: 4.0 },
+            Path::FigureEight { center: Vec3::new(0.9, 0.5, 0.0), width: 0.2, height: 0.1, period: 4.0, normal: None, start: None },
+            Path::Circle {
+                center: Vec3::new(0.4, -0.1, 0.3),
+                radius: 0.07,
+                period: 1.5,
+                phase: 0.2,
+                normal: Some(Vec3::new(0.3, -0.5, 0.8)),
+                start: Some(Vec3::new(1.0, 1.0, 0.0)),
+            },
+            Path::FigureEight {
+                center: Vec3::new(0.5, 0.0, 0.1),
+                width: 0.1,
+                height: 0.04,
+                period: 2.5,
+                normal: Some(Vec3::new(1.0, 0.0, 0.0)),
+                start: None,
+            },
+            strokes(),
             Path::Waypoints {
                 times: vec![0.0, 0.7, 1.5, 2.0, 3.5],
                 points: vec![
@@ -397,6 +663,25 @@ mod tests {
                 ],
             },
         ]
+    }
+
+    /// "Hi" on a tilted table: H (three strokes), i (stem and dot), pen lifted 1 cm between them.
+    fn strokes() -> Path {
+        Path::Strokes {
+            origin: Vec3::new(0.5, 0.1, 0.05),
+            normal: Vec3::new(0.0, 0.2, 1.0),
+            u_axis: Some(Vec3::new(1.0, 0.0, 0.0)),
+            strokes: vec![
+                vec![[0.0, 0.0], [0.0, 0.04]],
+                vec![[0.0, 0.02], [0.025, 0.02]],
+                vec![[0.025, 0.04], [0.025, 0.0]],
+                vec![[0.04, 0.0], [0.04, 0.025]],
+                vec![[0.04, 0.035], [0.041, 0.036], [0.04, 0.037]],
+            ],
+            speed: 0.05,
+            lift: 0.01,
+            travel_speed: Some(0.1),
+        }
     }
 
     #[test]
@@ -426,8 +711,112 @@ mod tests {
     }
 
     #[test]
+    fn a_circle_in_any_plane_stays_in_it_and_turns_about_its_normal() {
+        let n = Vec3::new(0.3, -0.5, 0.8);
+        let c = Vec3::new(0.4, -0.1, 0.3);
+        let path = Path::Circle { center: c, radius: 0.07, period: 1.5, phase: 0.0, normal: Some(n), start: Some(Vec3::new(1.0, 1.0, 0.0)) };
+        path.validate().unwrap();
+        let nn = n.normalize();
+        let d = Vec3::new(1.0, 1.0, 0.0);
+        let start_dir = (d - nn * nn.dot(&d)).normalize();
+        assert!((path.start() - (c + start_dir * 0.07)).norm() < 1e-15);
+        for k in 0..100 {
+            let p = path.sample(0.0137 * k as f64);
+            let r = p.pos - c;
+            assert!(r.dot(&nn).abs() < 1e-15 && (r.norm() - 0.07).abs() < 1e-15, "k {k}");
+            assert!((r.cross(&p.vel).normalize() - nn).norm() < 1e-12, "counter-clockwise about the normal");
+            assert!((p.vel.norm() - 0.07 * 2.0 * PI / 1.5).abs() < 1e-12);
+        }
+        // Normal +z and no start: the paper's circle (to round-off; the paper's own is the
+        // formula without a normal, bit for bit).
+        let paper = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.3, normal: None, start: None };
+        let same = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.3, normal: Some(Vec3::z()), start: None };
+        for k in 0..50 {
+            let (a, b) = (paper.sample(0.1 * k as f64), same.sample(0.1 * k as f64));
+            assert!((a.pos - b.pos).norm() < 1e-15 && (a.vel - b.vel).norm() < 1e-15 && (a.acc - b.acc).norm() < 1e-14);
+        }
+        // A plane through the x axis (normal +x): the least aligned axis is y.
+        let (u, v, w) = plane_basis(Some(Vec3::new(2.0, 0.0, 0.0)), None);
+        assert_eq!((u, v, w), (Vec3::y(), Vec3::z(), Vec3::x()));
+        // A start along the normal has no direction in the plane.
+        let bad = Path::Circle { center: c, radius: 0.1, period: 1.0, phase: 0.0, normal: Some(n), start: Some(n * 2.0) };
+        assert!(bad.validate().unwrap_err().contains("path.start"));
+        let bad = Path::FigureEight { center: c, width: 0.1, height: 0.1, period: 1.0, normal: Some(Vec3::zeros()), start: None };
+        assert!(bad.validate().unwrap_err().contains("path.normal"));
+    }
+
+    #[test]
+    fn strokes_pass_every_vertex_at_rest_and_lift_the_pen_between_strokes() {
+        let path = strokes();
+        path.validate().unwrap();
+        let Path::Strokes { origin, normal, strokes: ss, speed, lift, travel_speed, u_axis } = &path else { unreachable!() };
+        let (u, v, n) = plane_basis(Some(*normal), *u_axis);
+        assert!((u - Vec3::x()).norm() < 1e-15 && n.dot(&v).abs() < 1e-15);
+        let at = |p: &[f64; 2]| origin + u * p[0] + v * p[1];
+        let height = |x: Vec3| n.dot(&(x - origin));
+        // Walk the vertices with the documented timing.
+        let mut t = 0.0;
+        let mut prev: Option<Vec3> = None;
+        for s in ss {
+            if let Some(a) = prev {
+                let b = at(&s[0]);
+                let dt = ((b - a).norm() + 2.0 * lift) / travel_speed.unwrap();
+                let mid = path.sample(t + 0.5 * dt);
+                assert!((height(mid.pos) - lift).abs() < 1e-15, "pen up by `lift` half way: {}", height(mid.pos));
+                assert!((mid.pos - n * *lift - (a + b) * 0.5).norm() < 1e-15);
+                t += dt;
+            }
+            for (i, p) in s.iter().enumerate() {
+                if i > 0 {
+                    let seg = (at(p) - at(&s[i - 1])).norm() / speed;
+                    // Pen down: the hand stays on the plane along the whole piece.
+                    for k in 1..10 {
+                        assert!(height(path.sample(t + seg * k as f64 / 10.0).pos).abs() < 1e-15);
+                    }
+                    t += seg;
+                }
+                let x = path.sample(t);
+                assert!((x.pos - at(p)).norm() < 1e-14 && x.vel.norm() < 1e-12 && x.acc.norm() < 1e-9, "vertex at t = {t}: {x:?}");
+            }
+            prev = Some(at(s.last().unwrap()));
+        }
+        assert!((path.duration().unwrap() - t).abs() < 1e-12, "{:?} vs {t}", path.duration());
+        let end = path.sample(t + 5.0);
+        assert!((end.pos - prev.unwrap()).norm() < 1e-15 && end.vel == Vec3::zeros());
+        assert_eq!(path.start(), at(&ss[0][0]));
+        assert_eq!(path.sample(-1.0).pos, at(&ss[0][0]));
+        assert!(path.sample(f64::NAN).pos.iter().all(|x| x.is_finite()));
+        // Errors name the field.
+        let mut bad = path.clone();
+        if let Path::Strokes { strokes, .. } = &mut bad {
+            strokes[1][1] = [f64::NAN, 0.0];
+        }
+        assert!(bad.validate().unwrap_err().contains("path.strokes[1][1]"));
+        let mut bad = path.clone();
+        if let Path::Strokes { speed, .. } = &mut bad {
+            *speed = 0.0;
+        }
+        assert!(bad.validate().unwrap_err().contains("path.speed"));
+        let mut bad = path.clone();
+        if let Path::Strokes { strokes, .. } = &mut bad {
+            strokes.clear();
+        }
+        assert!(bad.validate().unwrap_err().contains("path.strokes"));
+        // Read from a scenario table.
+        #[derive(Deserialize)]
+        struct Scenario {
+            path: Path,
+        }
+        let text = "[path]\ntype = \"strokes\"\norigin = [0.5, 0.1, 0.05]\nnormal = [0, 0, 1]\nspeed = 0.05\nlift = 0.01\nstrokes = [[[0, 0], [0, 0.04]], [[0.02, 0], [0.02, 0.04]]]\n";
+        let p: Scenario = toml::from_str(text).unwrap();
+        assert!(matches!(p.path, Path::Strokes { .. }));
+        let back: Scenario = toml::from_str(&toml::to_string(&std::collections::BTreeMap::from([("path", &p.path)])).unwrap()).unwrap();
+        assert_eq!(back.path, p.path);
+    }
+
+    #[test]
     fn circle_passes_the_quarter_points_of_eq_32() {
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         let close = |a: Vec3, b: Vec3| (a - b).norm() < 1e-12;
         assert!(close(path.sample(0.0).pos, Vec3::new(1.2, 0.5, 0.0)));
         assert!(close(path.start(), Vec3::new(1.2, 0.5, 0.0)));
@@ -443,7 +832,7 @@ mod tests {
         assert!((line.start() - Vec3::new(0.8, 0.3, 0.0)).norm() < 1e-15);
         assert!((line.sample(1.0).pos - Vec3::new(1.1, 0.7, 0.0)).norm() < 1e-12);
         assert!(line.sample(0.0).vel.norm() < 1e-15 && line.sample(1.0).vel.norm() < 1e-12);
-        let eight = Path::FigureEight { center: Vec3::new(0.9, 0.5, 0.0), width: 0.2, height: 0.1, period: 4.0 };
+        let eight = Path::FigureEight { center: Vec3::new(0.9, 0.5, 0.0), width: 0.2, height: 0.1, period: 4.0, normal: None, start: None };
         assert!((eight.start() - Vec3::new(0.9, 0.5, 0.0)).norm() < 1e-15);
         assert!((eight.sample(1.0).pos - Vec3::new(1.1, 0.5, 0.0)).norm() < 1e-12);
         assert!((eight.sample(0.5).pos - Vec3::new(0.9 + 0.2 * (PI / 4.0).sin(), 0.6, 0.0)).norm() < 1e-12);
@@ -479,13 +868,13 @@ mod tests {
     #[test]
     fn validate_names_the_field() {
         let bad = [
-            (Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: -0.25, period: 5.0, phase: 0.0 }, "path.radius"),
-            (Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 0.0, phase: 0.0 }, "path.period"),
-            (Path::Circle { center: Vec3::new(f64::NAN, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 }, "path.center"),
-            (Path::Circle { center: Vec3::zeros(), radius: 0.25, period: 5.0, phase: f64::INFINITY }, "path.phase"),
+            (Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: -0.25, period: 5.0, phase: 0.0, normal: None, start: None }, "path.radius"),
+            (Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 0.0, phase: 0.0, normal: None, start: None }, "path.period"),
+            (Path::Circle { center: Vec3::new(f64::NAN, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None }, "path.center"),
+            (Path::Circle { center: Vec3::zeros(), radius: 0.25, period: 5.0, phase: f64::INFINITY, normal: None, start: None }, "path.phase"),
             (Path::Line { from: Vec3::zeros(), to: Vec3::zeros(), period: -1.0 }, "path.period"),
-            (Path::FigureEight { center: Vec3::zeros(), width: -0.1, height: 0.1, period: 1.0 }, "path.width"),
-            (Path::FigureEight { center: Vec3::zeros(), width: 0.1, height: f64::NAN, period: 1.0 }, "path.height"),
+            (Path::FigureEight { center: Vec3::zeros(), width: -0.1, height: 0.1, period: 1.0, normal: None, start: None }, "path.width"),
+            (Path::FigureEight { center: Vec3::zeros(), width: 0.1, height: f64::NAN, period: 1.0, normal: None, start: None }, "path.height"),
             (Path::Waypoints { times: vec![0.0], points: vec![Vec3::zeros()] }, "at least 2"),
             (Path::Waypoints { times: vec![0.0, 1.0], points: vec![Vec3::zeros()] }, "path.times"),
             (Path::Waypoints { times: vec![0.0, 1.0, 1.0], points: vec![Vec3::zeros(); 3] }, "path.times[2]"),
@@ -517,12 +906,12 @@ mod tests {
             toml::from_str("[path]\ntype = \"circle\"\ncenter = [0.95, 0.5, 0.0]\nradius = 0.25\nperiod = 5\n").unwrap();
         assert_eq!(
             circle.path,
-            Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 }
+            Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None }
         );
         let c2: Scenario =
             toml::from_str("[path]\ntype = \"circle\"\ncenter = [0.95, 0.5]\nradius = 0.25\nperiod = 5.0\nphase = \"0.5pi\"\n")
                 .unwrap();
-        assert_eq!(c2.path, Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.5 * PI });
+        assert_eq!(c2.path, Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.5 * PI, normal: None, start: None });
         let eight: Scenario = toml::from_str(
             "[path]\ntype = \"figure-eight\"\ncenter = [0.9, 0.5, 0]\nwidth = 0.2\nheight = 0.1\nperiod = 4.0\n",
         )

@@ -64,7 +64,7 @@ pub struct RunOutput {
 pub fn path_period(path: &Path) -> Option<f64> {
     match *path {
         Path::Circle { period, .. } | Path::Line { period, .. } | Path::FigureEight { period, .. } => Some(period),
-        Path::Waypoints { .. } => None,
+        Path::Waypoints { .. } | Path::Strokes { .. } => None,
     }
 }
 
