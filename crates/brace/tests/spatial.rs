@@ -64,3 +64,47 @@ fn arm7_target_out_of_reach_stops_with_the_reason_and_the_time() {
     let out = run(&s).unwrap_or_else(|e| panic!("{e}"));
     assert!(out.summary.ik.max_shortfall > 0.05 && out.summary.ik.clamped_time > 0.0, "{:?}", out.summary.ik);
 }
+
+/// The UR5 writing on a table (scenarios/spatial): both variants run to the end in well under
+/// 10 s, the pen follows the strokes to a fraction of a millimetre in 3D, the energy balance
+/// closes, and bracing the forearm saves the energy of holding it up.
+#[test]
+fn ur5_writes_on_the_table_braced_and_unbraced() {
+    let mut electrical = Vec::new();
+    for file in ["scenarios/spatial/ur5-writing-braced.toml", "scenarios/spatial/ur5-writing-unbraced.toml"] {
+        let s = load(file, &[]);
+        assert!(s.ik.redundant().is_some(), "{file}: the wrists are solved by the redundant IK");
+        let start = std::time::Instant::now();
+        let out = run(&s).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let secs = start.elapsed().as_secs_f64();
+        let sum = &out.summary;
+        // The pen in 3D against the path (the summary's tracking is in-plane x, y).
+        let rec = &out.recorder;
+        let w = rec.columns.len();
+        let col = |name: &str| rec.column_index(name).unwrap();
+        let (t, px, py, pz) = (col("t"), col("pen_x"), col("pen_y"), col("pen_z"));
+        let mut worst = 0.0f64;
+        for r in 0..rec.len() {
+            let row = &rec.data[r * w..(r + 1) * w];
+            let target = s.file.path.sample(row[t]).pos;
+            worst = worst.max((brace::spatial::Vec3::new(row[px], row[py], row[pz]) - target).norm());
+        }
+        let e = &sum.energy;
+        eprintln!(
+            "{file}: {secs:.2} s wall, {} steps; pen error max {worst:.2e} m (3D); electrical {:.4} J, copper {:.4} J; balance {:.1e}; ik shortfall {:.1e}",
+            sum.integrator.steps, e.electrical_sum, e.copper_loss, e.balance_residual, sum.ik.max_shortfall
+        );
+        assert!((rec.data[(rec.len() - 1) * w + t] - s.file.duration).abs() < 1e-9, "{file}: the run reaches its end");
+        assert!(secs < 10.0, "{file}: {secs} s");
+        assert!(worst < 1e-3, "{file}: the pen strays {worst} m from the strokes");
+        assert!(sum.ik.clamped_time == 0.0 && sum.ik.max_shortfall < 1e-9, "{file}: {:?}", sum.ik);
+        assert!(e.balance_residual.abs() < 1e-6 * (1.0 + e.electrical_sum.abs()), "{file}: {e:?}");
+        if s.is_braced() {
+            let c = sum.contact.as_ref().unwrap();
+            assert!(c.fn_min > 0.0 && c.slip_distance < 1e-9, "{file}: the forearm rests and sticks: {c:?}");
+        }
+        electrical.push(e.electrical_sum);
+    }
+    // Holding the forearm up costs tens of joules over the 5 s; resting it costs none of that.
+    assert!(electrical[1] - electrical[0] > 10.0, "braced {} J vs unbraced {} J", electrical[0], electrical[1]);
+}
