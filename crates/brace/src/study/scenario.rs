@@ -303,6 +303,11 @@ impl Scenario {
         }
         let robot_path = dir.join(&file.robot);
         let sidecar_path = file.robot_sidecar.as_ref().map(|s| dir.join(s));
+        if let (Some(name), Some(p)) = (&file.robot_sidecar, &sidecar_path)
+            && !p.is_file()
+        {
+            return Err(err(format!("robot_sidecar = {name:?}: {} is not a file (the path is relative to the scenario file)", p.display())));
+        }
         let model = crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()).map_err(|e| err(format!("robot: {e}")))?;
         let n = model.nv();
         let kp = file.controller.kp.expand(n, "controller.kp").map_err(err)?;
