@@ -502,7 +502,7 @@ mod tests {
             assert!(null.norm() < 1e-9 * (1.0 + d.norm()), "trial {trial}: null-space part {}", null.norm());
             // And it is a minimum along the self-motion: a small move along it, back onto the
             // task, is farther from the rest posture.
-            assert!(d.norm() <= (&goal.rows(3, 4) - rest.rows(3, 4)).norm() + 1e-12, "trial {trial}");
+            assert!(d.norm() <= (goal.rows(3, 4) - rest.rows(3, 4)).norm() + 1e-12, "trial {trial}");
         }
         assert!(checked >= 20, "only {checked} regular trials");
     }
