@@ -14,6 +14,7 @@
 
 use crate::algorithms::kinematics::{forward_kinematics, point_jacobian, point_position, point_velocity, update_kinematics};
 use crate::model::{Data, JointKind, Model};
+use crate::redundant_ik::{RedundantIk, RedundantOptions};
 use crate::spatial::{Mat3, Transform, Vec3};
 use crate::trajectory::PathPoint;
 use nalgebra::DVector;
@@ -230,12 +231,17 @@ pub struct DesiredJoints {
     pub clamped: bool,
     /// Distance from the target to the hand at `q_d`, m (planar: 0 unless clamped).
     pub shortfall: f64,
+    /// Least singular value of the free joints' hand Jacobian at `q_d`, m (redundant solver;
+    /// infinite for the others).
+    pub sigma_min: f64,
+    /// The hand cannot follow: `shortfall` beyond the stop distance ([`SubChainIk::with_stop`]).
+    pub stop: bool,
 }
 
 impl DesiredJoints {
     /// Zeroed output for a robot with `n` joints.
     pub fn new(n: usize) -> DesiredJoints {
-        DesiredJoints { q: DVector::zeros(n), qd: DVector::zeros(n), clamped: false, shortfall: 0.0 }
+        DesiredJoints { q: DVector::zeros(n), qd: DVector::zeros(n), clamped: false, shortfall: 0.0, sigma_min: f64::INFINITY, stop: false }
     }
 }
 
@@ -264,6 +270,8 @@ enum Solver {
     /// joint axes in the world.
     Planar { l: [f64; 2], beta0: f64, signs: [f64; 2], elbow_sign: f64 },
     Dls(DlsOptions),
+    /// [`crate::redundant_ik`], its solver in `SubChainIk::redundant`.
+    Redundant,
 }
 
 /// Desired joints of paper Eq (34) for an arm braced on body `k - 1`: joints `0..k` are held at
@@ -290,7 +298,13 @@ pub struct SubChainIk {
     soft_band: f64,
     /// The base of the free pair at `q(0)` and at rest (the nominal reading's), once computed.
     nominal_base: Option<PlanarBase>,
+    redundant: Option<RedundantIk>,
+    /// Shortfall (m) beyond which [`DesiredJoints::stop`] is set (infinite: never).
+    stop_distance: f64,
 }
+
+/// A shortfall below this (m) is round-off, not a target out of reach.
+pub const REACHED: f64 = 1e-9;
 
 /// Where the free planar pair of joints `k, k + 1` starts: the origin of joint `k` and its
 /// velocity (world), and the absolute in-plane angle `alpha` that link `k` has at `q_k = 0`, with
@@ -361,7 +375,11 @@ impl SubChainIk {
                 let theta2 = wrap_pi(beta0 + signs[1] * q0[k + 1]);
                 Solver::Planar { l, beta0, signs, elbow_sign: if theta2 < 0.0 { -1.0 } else { 1.0 } }
             }
-            None => Solver::Dls(DlsOptions::default()),
+            None => Solver::Redundant,
+        };
+        let redundant = match solver {
+            Solver::Redundant => Some(RedundantIk::new(model, k..hand_body + 1, hand_body, hand_point, RedundantOptions::default())?),
+            _ => None,
         };
         Ok(SubChainIk {
             n,
@@ -375,6 +393,8 @@ impl SubChainIk {
             solver,
             soft_band: 0.0,
             nominal_base: None,
+            redundant,
+            stop_distance: f64::INFINITY,
         })
     }
 
@@ -410,7 +430,29 @@ impl SubChainIk {
             return Err(format!("ik: dls tol = {} must be positive and finite", options.tol));
         }
         self.solver = Solver::Dls(options);
+        self.redundant = None;
         Ok(self)
+    }
+
+    /// Settings of the redundant solver (used for every sub-chain that is not a planar pair).
+    pub fn with_redundant(mut self, options: RedundantOptions) -> Result<SubChainIk, String> {
+        options.validate()?;
+        if let Some(r) = &mut self.redundant {
+            r.opts = options;
+        }
+        Ok(self)
+    }
+
+    /// Set [`DesiredJoints::stop`] when the hand falls more than `distance` (m) short of the
+    /// target: out of reach, or damped at a singular pose it cannot pass.
+    pub fn with_stop(mut self, distance: f64) -> SubChainIk {
+        self.stop_distance = if distance.is_nan() { f64::INFINITY } else { distance };
+        self
+    }
+
+    /// The redundant solver, when it is the one used.
+    pub fn redundant(&self) -> Option<&RedundantIk> {
+        self.redundant.as_ref()
     }
 
     /// The free joints `k..=hand_body`.
@@ -427,7 +469,7 @@ impl SubChainIk {
     pub fn link_lengths(&self) -> Option<[f64; 2]> {
         match self.solver {
             Solver::Planar { l, .. } => Some(l),
-            Solver::Dls(_) => None,
+            Solver::Dls(_) | Solver::Redundant => None,
         }
     }
 
@@ -435,7 +477,7 @@ impl SubChainIk {
     pub fn elbow_sign(&self) -> Option<f64> {
         match self.solver {
             Solver::Planar { elbow_sign, .. } => Some(elbow_sign),
-            Solver::Dls(_) => None,
+            Solver::Dls(_) | Solver::Redundant => None,
         }
     }
 
@@ -584,6 +626,7 @@ impl SubChainIk {
         out.qd[k + 1] = signs[1] * rates[1];
         out.clamped = clamped;
         out.shortfall = shortfall;
+        out.stop = shortfall > self.stop_distance;
     }
 
     /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.
@@ -643,7 +686,27 @@ impl SubChainIk {
                 out.clamped = clamped;
                 out.shortfall = residual;
             }
+            Solver::Redundant => {
+                out.q.copy_from(&self.q0);
+                out.qd.fill(0.0);
+                for j in k..n {
+                    self.q_buf[j] = if self.free.contains(&j) { self.warm[j] } else { self.q0[j] };
+                    self.qd_buf[j] = 0.0;
+                }
+                let Some(r) = self.redundant.as_mut() else { return Err("ik: the redundant solver is missing".into()) };
+                let sol = r.solve(model, data, &mut self.q_buf, &self.q0, &target.pos);
+                r.rate(data, &self.q_buf, &mut self.qd_buf, &target.vel);
+                for j in self.free.clone() {
+                    self.warm[j] = self.q_buf[j];
+                    out.q[j] = self.q_buf[j];
+                    out.qd[j] = self.qd_buf[j];
+                }
+                out.clamped = sol.limited || !sol.converged || sol.residual > REACHED;
+                out.shortfall = sol.residual;
+                out.sigma_min = sol.sigma_min;
+            }
         }
+        out.stop = out.shortfall > self.stop_distance;
         Ok(())
     }
 }
@@ -944,7 +1007,7 @@ mod tests {
         let (l1, l2) = (0.5, 0.4);
         let base = |t: f64| Vec3::new(0.1 + 0.05 * (2.0 * t).sin(), -0.1 + 0.08 * t, 0.0);
         let base_vel = |t: f64| Vec3::new(0.1 * (2.0 * t).cos(), 0.08, 0.0);
-        let path = Path::Circle { center: Vec3::new(0.6, 0.3, 0.0), radius: 0.15, period: 2.0, phase: 0.4 };
+        let path = Path::Circle { center: Vec3::new(0.6, 0.3, 0.0), radius: 0.15, period: 2.0, phase: 0.4, normal: None, start: None };
         let h = 1e-6;
         for sign in [1.0, -1.0] {
             for k in 0..100 {
@@ -1000,7 +1063,7 @@ mod tests {
         let (l1, l2) = (0.5, 0.3);
         let base = |t: f64| Vec3::new(0.05 * t, 0.02 * t * t, 0.0);
         let base_vel = |t: f64| Vec3::new(0.05, 0.04 * t, 0.0);
-        let path = Path::Circle { center: Vec3::new(0.3, 0.2, 0.0), radius: 1.5, period: 3.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.3, 0.2, 0.0), radius: 1.5, period: 3.0, phase: 0.0, normal: None, start: None };
         let h = 1e-6;
         for k in 0..50 {
             let t = 0.05 * k as f64;
@@ -1045,7 +1108,7 @@ mod tests {
                 // Table 1's branch: q4 < 0; the free angles are placeholders.
                 let q0 = [q1 * PI, -2.0 * q1 * PI, 0.75 * PI, -0.5 * PI];
                 let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &q0).unwrap();
-                let start = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: r, period: 5.0, phase: 0.0 }.start();
+                let start = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: r, period: 5.0, phase: 0.0, normal: None, start: None }.start();
                 assert_eq!(start, Vec3::new(0.95 + r, 0.5, 0.0));
                 let (clamped, shortfall) = ik.place_initial(&model, &mut data, start).unwrap();
                 assert!(!clamped && shortfall == 0.0, "q1 {q1}pi r {r}");
@@ -1070,7 +1133,7 @@ mod tests {
         let model = robot("paper-4link.toml");
         let mut data = Data::new(&model);
         let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap();
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         // Unbraced: the elbow sags and swings.
         let qb = |t: f64| [PAPER_Q[0] - 0.1 * t + 0.02 * (3.0 * t).sin(), PAPER_Q[1] + 0.15 * t];
         let qbd = |t: f64| [-0.1 + 0.06 * (3.0 * t).cos(), 0.15];
@@ -1194,7 +1257,7 @@ mod tests {
         let mut data = Data::new(&model);
         let mut analytic = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap();
         let mut numeric = analytic.clone().with_dls(DlsOptions { lambda: 1e-4, iters: 100, tol: 1e-12 }).unwrap();
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
         let qbd = [0.05, -0.1, 0.0, 0.0];
         for k in 0..50 {
@@ -1211,7 +1274,7 @@ mod tests {
         let model = robot("paper-4link.toml");
         let (mut data, mut kin) = (Data::new(&model), Data::new(&model));
         let mut ik = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(0.01);
-        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0 };
+        let path = Path::Circle { center: Vec3::new(0.95, 0.5, 0.0), radius: 0.25, period: 5.0, phase: 0.0, normal: None, start: None };
         let mut rng = Rng(7);
         let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
         let mut in_reach = 0;

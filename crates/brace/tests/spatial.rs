@@ -1,0 +1,110 @@
+//! Spatial arms (issue 12): the redundant IK near a singular pose, in whole runs.
+
+mod common;
+
+use brace::sim::SimError;
+use brace::study::{run, Scenario};
+use common::repo_path;
+
+fn load(file: &str, overrides: &[(&str, &str)]) -> Scenario {
+    let o: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Scenario::load(&repo_path(file), &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Issue 12's failure: arm7, a point of link 4 braced on a plane, the hand on a 2 cm circle that
+/// joints 5-7 follow only through a nearly singular pose. Before the redundant IK the damped
+/// least squares of joints 5-7 drove joint 5 to hundreds of volts and the run crawled without
+/// end; now it finishes in bounded work, within the motors' 48 V, with bounded desired rates.
+#[test]
+fn arm7_near_a_singular_pose_finishes_within_its_voltage_limits() {
+    let s = load("scenarios/spatial/arm7-singular-circle.toml", &[]);
+    assert!(s.ik.redundant().is_some(), "joints 5-7 of arm7 are solved by the redundant IK");
+    let out = run(&s).unwrap_or_else(|e| panic!("{e}"));
+    let sum = &out.summary;
+    let limit = s.model.motors.iter().map(|m| m.unwrap().voltage_limit.unwrap()).fold(f64::INFINITY, f64::min);
+    let peak = sum.motors.peak_voltage.iter().copied().fold(0.0, f64::max);
+    eprintln!("peak voltage {peak:.2} V (limit {limit}), steps {} rejected {}, tracking max {:.4} / {:.4} m, ik shortfall {:.2e}",
+        sum.integrator.steps, sum.integrator.rejected, sum.tracking.ex.max, sum.tracking.ey.max, sum.ik.max_shortfall);
+    assert!(peak <= limit, "peak voltage {peak} V above the {limit} V limit");
+    // Bounded work: 2 s of simulated time in a few thousand steps, few rejected (the crawl of
+    // issue 12 took 24k steps for 5 ms).
+    assert!(sum.integrator.steps < 20_000 && sum.integrator.rejected < sum.integrator.steps / 10, "{:?}", sum.integrator);
+    // The desired joint rates stayed bounded: the IK never asked for a jump.
+    let w = out.recorder.columns.len();
+    let t_col = out.recorder.column_index("t").unwrap();
+    let q5 = out.recorder.column_index("q5").unwrap();
+    let rows = out.recorder.len();
+    assert!((out.recorder.data[(rows - 1) * w + t_col] - s.file.duration).abs() < 1e-9, "the run reaches its end");
+    for r in 1..rows {
+        let dq = (out.recorder.data[r * w + q5] - out.recorder.data[(r - 1) * w + q5]).abs();
+        assert!(dq < 0.05, "q5 jumps by {dq} rad in one 5 ms sample at row {r}");
+    }
+    // The hand follows the 2 cm circle to within its damping: millimetres, not centimetres.
+    assert!(sum.tracking.ex.max < 0.01 && sum.tracking.ey.max < 0.01, "{:?}", sum.tracking);
+}
+
+/// When the hand truly cannot follow (here: a circle 10 cm out of the free joints' reach), the
+/// run stops with the reason and the time, instead of crawling or clamping with a voltage jump.
+#[test]
+fn arm7_target_out_of_reach_stops_with_the_reason_and_the_time() {
+    let s = load("scenarios/spatial/arm7-singular-circle.toml", &[("path.radius", "0.3"), ("reach_margin", "1.0")]);
+    match run(&s) {
+        Err(e @ SimError::IkStop { .. }) => {
+            let SimError::IkStop { t, shortfall, .. } = e else { unreachable!() };
+            assert!(t > 0.0 && t < s.file.duration, "t = {t}");
+            assert!(shortfall > brace::study::scenario::DEFAULT_IK_STOP, "{shortfall}");
+            let msg = e.to_string();
+            assert!(msg.contains("cannot follow the path") && msg.contains("controller.ik_stop"), "{msg}");
+        }
+        Err(e) => panic!("expected the IK stop, got {e}"),
+        Ok(out) => panic!("expected the IK stop, the run finished: {:?}", out.summary.ik),
+    }
+    // With the stop distance raised the same run goes on, the shortfall reported.
+    let s = load("scenarios/spatial/arm7-singular-circle.toml", &[("path.radius", "0.3"), ("reach_margin", "1.0"), ("controller.ik_stop", "10"), ("duration", "0.3")]);
+    let out = run(&s).unwrap_or_else(|e| panic!("{e}"));
+    assert!(out.summary.ik.max_shortfall > 0.05 && out.summary.ik.clamped_time > 0.0, "{:?}", out.summary.ik);
+}
+
+/// The UR5 writing on a table (scenarios/spatial): both variants run to the end in well under
+/// 10 s, the pen follows the strokes to a fraction of a millimetre in 3D, the energy balance
+/// closes, and bracing the forearm saves the energy of holding it up.
+#[test]
+fn ur5_writes_on_the_table_braced_and_unbraced() {
+    let mut electrical = Vec::new();
+    for file in ["scenarios/spatial/ur5-writing-braced.toml", "scenarios/spatial/ur5-writing-unbraced.toml"] {
+        let s = load(file, &[]);
+        assert!(s.ik.redundant().is_some(), "{file}: the wrists are solved by the redundant IK");
+        let start = std::time::Instant::now();
+        let out = run(&s).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let secs = start.elapsed().as_secs_f64();
+        let sum = &out.summary;
+        // The pen in 3D against the path (the summary's tracking is in-plane x, y).
+        let rec = &out.recorder;
+        let w = rec.columns.len();
+        let col = |name: &str| rec.column_index(name).unwrap();
+        let (t, px, py, pz) = (col("t"), col("pen_x"), col("pen_y"), col("pen_z"));
+        let mut worst = 0.0f64;
+        for r in 0..rec.len() {
+            let row = &rec.data[r * w..(r + 1) * w];
+            let target = s.file.path.sample(row[t]).pos;
+            worst = worst.max((brace::spatial::Vec3::new(row[px], row[py], row[pz]) - target).norm());
+        }
+        let e = &sum.energy;
+        eprintln!(
+            "{file}: {secs:.2} s wall, {} steps; pen error max {worst:.2e} m (3D); electrical {:.4} J, copper {:.4} J; balance {:.1e}; ik shortfall {:.1e}",
+            sum.integrator.steps, e.electrical_sum, e.copper_loss, e.balance_residual, sum.ik.max_shortfall
+        );
+        assert!((rec.data[(rec.len() - 1) * w + t] - s.file.duration).abs() < 1e-9, "{file}: the run reaches its end");
+        assert!(secs < 10.0, "{file}: {secs} s");
+        assert!(worst < 1e-3, "{file}: the pen strays {worst} m from the strokes");
+        assert!(sum.ik.clamped_time == 0.0 && sum.ik.max_shortfall < 1e-9, "{file}: {:?}", sum.ik);
+        assert!(e.balance_residual.abs() < 1e-6 * (1.0 + e.electrical_sum.abs()), "{file}: {e:?}");
+        if s.is_braced() {
+            let c = sum.contact.as_ref().unwrap();
+            assert!(c.fn_min > 0.0 && c.slip_distance < 1e-9, "{file}: the forearm rests and sticks: {c:?}");
+        }
+        electrical.push(e.electrical_sum);
+    }
+    // Holding the forearm up costs tens of joules over the 5 s; resting it costs none of that.
+    assert!(electrical[1] - electrical[0] > 10.0, "braced {} J vs unbraced {} J", electrical[0], electrical[1]);
+}
