@@ -11,6 +11,14 @@ pub enum Surface {
     Plane { point: [f64; 3], normal: [f64; 3] },
     /// A sphere; `C` is the distance to its surface, positive outside.
     Sphere { center: [f64; 3], radius: f64 },
+    /// A bounded rectangle (a table top): the plane through its centre `point` with unit `normal`,
+    /// `half_size[0]` either side of `point` along `axis` (projected into the plane) and
+    /// `half_size[1]` along `normal x axis`. `C` is the plane's; a closed contact opens when the
+    /// point crosses an edge ([`Surface::edge_margin`]).
+    Rectangle { point: [f64; 3], normal: [f64; 3], axis: [f64; 3], half_size: [f64; 2] },
+    /// A cylinder (a rail): `C` is the distance to the surface, positive outside, of the infinite
+    /// cylinder of `radius` about the line through `point` along `axis`.
+    Cylinder { point: [f64; 3], axis: [f64; 3], radius: f64 },
 }
 
 impl Surface {
@@ -32,8 +40,65 @@ impl Surface {
                     return Err("sphere needs a finite `center` and `radius` > 0".into());
                 }
             }
+            Surface::Rectangle { point, normal, axis, half_size } => {
+                let (n, a) = (Vec3::from(normal), Vec3::from(axis));
+                if !(point.iter().chain(&normal).chain(&axis).all(|x| x.is_finite()) && n.norm() > 1e-12) {
+                    return Err("rectangle needs a finite `point`, `axis` and a finite nonzero `normal`".into());
+                }
+                if (a - n.normalize() * n.normalize().dot(&a)).norm() <= 1e-9 * a.norm().max(1e-300) {
+                    return Err("rectangle `axis` must not be parallel to its `normal` (it gives the direction of half_size[0] in the plane)".into());
+                }
+                if !half_size.iter().all(|h| h.is_finite() && *h > 0.0) {
+                    return Err(format!("rectangle `half_size` = {half_size:?} must be two finite lengths > 0 (m)"));
+                }
+            }
+            Surface::Cylinder { point, axis, radius } => {
+                if !(point.iter().chain(&axis).all(|x| x.is_finite()) && Vec3::from(axis).norm() > 1e-12) {
+                    return Err("cylinder needs a finite `point` and a finite nonzero `axis`".into());
+                }
+                if !(radius.is_finite() && radius > 0.0) {
+                    return Err(format!("cylinder `radius` = {radius} must be finite and > 0 (m)"));
+                }
+            }
         }
         Ok(())
+    }
+
+    /// The rectangle's in-plane unit axes `(u, v)`: `axis` projected into the plane, `n x u`.
+    #[inline]
+    fn rectangle_axes(normal: [f64; 3], axis: [f64; 3]) -> (Vec3, Vec3, Vec3) {
+        let n = Vec3::from(normal).normalize();
+        let a = Vec3::from(axis);
+        let u = (a - n * n.dot(&a)).normalize();
+        (n, u, n.cross(&u))
+    }
+
+    /// The cylinder's radial vector: the part of `r - point` across the unit axis.
+    #[inline]
+    fn radial(point: [f64; 3], axis: [f64; 3], r: &Vec3) -> Vec3 {
+        let a = Vec3::from(axis).normalize();
+        let d = r - Vec3::from(point);
+        d - a * a.dot(&d)
+    }
+
+    /// How far inside the surface's edges the point's projection is (m): for a rectangle,
+    /// `min(half_size[0] - |u|, half_size[1] - |v|)` in its in-plane coordinates (negative past an
+    /// edge); unbounded surfaces have no edge (`+inf`).
+    #[inline]
+    pub fn edge_margin(&self, r: &Vec3) -> f64 {
+        match *self {
+            Surface::Rectangle { point, normal, axis, half_size } => {
+                let (_, u, v) = Surface::rectangle_axes(normal, axis);
+                let d = r - Vec3::from(point);
+                (half_size[0] - u.dot(&d).abs()).min(half_size[1] - v.dot(&d).abs())
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Whether the surface has edges at which a contact ends.
+    pub fn is_bounded(&self) -> bool {
+        matches!(self, Surface::Rectangle { .. })
     }
 
     /// Signed distance `C(r)`.
@@ -45,6 +110,8 @@ impl Surface {
                 n.dot(&(r - Vec3::from(point)))
             }
             Surface::Sphere { center, radius } => (r - Vec3::from(center)).norm() - radius,
+            Surface::Rectangle { point, normal, .. } => Surface::Plane { point, normal }.distance(r),
+            Surface::Cylinder { point, axis, radius } => Surface::radial(point, axis, r).norm() - radius,
         }
     }
 
@@ -57,6 +124,12 @@ impl Surface {
                 let d = r - Vec3::from(center);
                 let len = d.norm();
                 if len > 0.0 { d / len } else { Vec3::y() }
+            }
+            Surface::Rectangle { normal, .. } => Vec3::from(normal).normalize(),
+            Surface::Cylinder { point, axis, .. } => {
+                let d = Surface::radial(point, axis, r);
+                let len = d.norm();
+                if len > 0.0 { d / len } else { tangent_basis(&Vec3::from(axis).normalize()).0 }
             }
         }
     }
@@ -76,14 +149,35 @@ impl Surface {
                 let n = if len > 0.0 { d / len } else { Vec3::y() };
                 (n, 1.0, len - radius)
             }
+            Surface::Rectangle { point, normal, .. } => Surface::Plane { point, normal }.normal_and_gap(r),
+            Surface::Cylinder { point, axis, radius } => {
+                let d = Surface::radial(point, axis, r);
+                let len = d.norm();
+                let n = if len > 0.0 { d / len } else { tangent_basis(&Vec3::from(axis).normalize()).0 };
+                (n, 1.0, len - radius)
+            }
         }
     }
 
-    /// `v^T (d^2 C / dr^2) v`, the curvature part of `C-ddot` (paper Eq 3).
+    /// `v^T (d^2 C / dr^2) v`, the curvature part of `C-ddot` (paper Eq 3). For the cylinder,
+    /// `d^2 C / dr^2 = (I - a a^T - n n^T) / rho` with `rho` the distance to the axis `a` and `n`
+    /// the radial unit vector, so the term is `(|v_perp|^2 - (n . v)^2) / rho`, `v_perp` the
+    /// velocity across the axis.
     #[inline]
     pub fn curvature(&self, r: &Vec3, v: &Vec3) -> f64 {
         match *self {
-            Surface::Plane { .. } => 0.0,
+            Surface::Plane { .. } | Surface::Rectangle { .. } => 0.0,
+            Surface::Cylinder { point, axis, .. } => {
+                let d = Surface::radial(point, axis, r);
+                let len = d.norm();
+                if len > 0.0 {
+                    let a = Vec3::from(axis).normalize();
+                    let vp = v - a * a.dot(v);
+                    (vp.norm_squared() - (d / len).dot(v).powi(2)) / len
+                } else {
+                    0.0
+                }
+            }
             Surface::Sphere { center, .. } => {
                 let d = r - Vec3::from(center);
                 let len = d.norm();
@@ -175,6 +269,67 @@ mod tests {
         let g = s.gradient(&r);
         let fdg = (c(1e-6) - c(-1e-6)) / 2e-6;
         assert!((fdg - g.dot(&v)).abs() < 1e-8);
+    }
+
+    /// Gradient and curvature of `s` at `r` along `v` against central differences of `C`.
+    fn check_derivatives(s: &Surface, r: Vec3, v: Vec3) {
+        let h = 1e-4;
+        let c = |t: f64| s.distance(&(r + v * t));
+        let fd = (c(h) - 2.0 * c(0.0) + c(-h)) / (h * h);
+        assert!((fd - s.curvature(&r, &v)).abs() < 1e-6 * (1.0 + fd.abs()), "{s:?}: curvature {} vs {fd}", s.curvature(&r, &v));
+        let fdg = (c(1e-6) - c(-1e-6)) / 2e-6;
+        assert!((fdg - s.gradient(&r).dot(&v)).abs() < 1e-8, "{s:?}: gradient");
+        // The full gradient, one axis at a time.
+        for e in [Vec3::x(), Vec3::y(), Vec3::z()] {
+            let fde = (s.distance(&(r + e * 1e-6)) - s.distance(&(r - e * 1e-6))) / 2e-6;
+            assert!((fde - s.gradient(&r).dot(&e)).abs() < 1e-8, "{s:?}: gradient along {e:?}");
+        }
+        let (n, g, gap) = s.normal_and_gap(&r);
+        let grad = s.gradient(&r);
+        assert!((n - grad / grad.norm()).norm() < 1e-15 && (g - grad.norm()).abs() < 1e-15);
+        assert!((gap - s.distance(&r) / grad.norm()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn cylinder_gradient_and_curvature_match_differences_of_distance() {
+        let s = Surface::Cylinder { point: [0.1, -0.2, 0.3], axis: [0.3, 1.0, -0.5], radius: 0.25 };
+        for (r, v) in [
+            (Vec3::new(0.4, 0.3, 0.1), Vec3::new(0.3, -0.7, 0.2)),
+            (Vec3::new(-0.5, 0.9, 0.0), Vec3::new(-1.1, 0.2, 0.9)),
+            (Vec3::new(0.1, -0.2, 0.6), Vec3::new(0.0, 0.0, 1.0)),
+        ] {
+            check_derivatives(&s, r, v);
+        }
+        // On a cylinder about z of radius R, a velocity around it gives |v|^2 / R, one along it 0.
+        let z = Surface::Cylinder { point: [0.0; 3], axis: [0.0, 0.0, 2.0], radius: 0.5 };
+        let r = Vec3::new(0.5, 0.0, 0.7);
+        assert!((z.curvature(&r, &Vec3::new(0.0, 3.0, 0.0)) - 9.0 / 0.5).abs() < 1e-12);
+        assert!(z.curvature(&r, &Vec3::new(0.0, 0.0, 3.0)).abs() < 1e-15);
+        assert!((z.distance(&Vec3::new(0.0, 0.8, -4.0)) - 0.3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rectangle_is_its_plane_and_its_edge_margin_is_the_distance_to_the_nearest_edge() {
+        let s = Surface::Rectangle { point: [0.2, 0.1, -0.3], normal: [0.0, 2.0, 0.0], axis: [1.0, 0.5, 1.0], half_size: [0.4, 0.1] };
+        check_derivatives(&s, Vec3::new(0.4, 0.3, 0.1), Vec3::new(0.3, -0.7, 0.2));
+        let p = Surface::Plane { point: [0.2, 0.1, -0.3], normal: [0.0, 2.0, 0.0] };
+        let r = Vec3::new(0.5, 0.7, -0.2);
+        assert_eq!(s.distance(&r), p.distance(&r));
+        assert_eq!(s.curvature(&r, &Vec3::new(1.0, 2.0, 3.0)), 0.0);
+        // u = (x + z)/sqrt 2 about the centre, v = n x u = (z - x)/sqrt 2 (n = +y).
+        let k = std::f64::consts::FRAC_1_SQRT_2;
+        let at = |u: f64, v: f64, h: f64| Vec3::new(0.2 + k * (u - v), 0.1 + h, -0.3 + k * (u + v));
+        assert!((s.edge_margin(&at(0.1, 0.02, 0.5)) - 0.08).abs() < 1e-15);
+        assert!((s.edge_margin(&at(-0.35, 0.0, 0.0)) - 0.05).abs() < 1e-15);
+        assert!((s.edge_margin(&at(0.45, 0.0, 0.0)) + 0.05).abs() < 1e-15);
+        assert!((s.edge_margin(&at(0.0, -0.13, 0.0)) + 0.03).abs() < 1e-15);
+        assert_eq!(p.edge_margin(&r), f64::INFINITY);
+        assert!(s.validate().is_ok());
+        let parallel = Surface::Rectangle { point: [0.0; 3], normal: [0.0, 1.0, 0.0], axis: [0.0, -3.0, 0.0], half_size: [1.0, 1.0] };
+        assert!(parallel.validate().unwrap_err().contains("parallel"));
+        let flat = Surface::Rectangle { point: [0.0; 3], normal: [0.0, 1.0, 0.0], axis: [1.0, 0.0, 0.0], half_size: [1.0, 0.0] };
+        assert!(flat.validate().unwrap_err().contains("half_size"));
+        assert!(Surface::Cylinder { point: [0.0; 3], axis: [0.0; 3], radius: 1.0 }.validate().is_err());
     }
 
     #[test]

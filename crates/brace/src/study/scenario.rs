@@ -564,14 +564,14 @@ fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Bra
         return Err("brace.x needs the braced point on the second body of a chain whose first two joints are revolute".into());
     }
     let h = match *surface {
-        Surface::Plane { point: p, normal } => {
+        Surface::Plane { point: p, normal } | Surface::Rectangle { point: p, normal, .. } => {
             let nn = Vec3::from(normal).normalize();
             if (nn - Vec3::y()).norm() > 1e-12 {
                 return Err("brace.x needs a horizontal table (plane with normal +y)".into());
             }
             p[1]
         }
-        Surface::Sphere { .. } => return Err("brace.x needs a horizontal table (plane with normal +y)".into()),
+        Surface::Sphere { .. } | Surface::Cylinder { .. } => return Err("brace.x needs a horizontal table (plane with normal +y)".into()),
     };
     if !b.x.is_finite() {
         return Err("is not finite".into());
