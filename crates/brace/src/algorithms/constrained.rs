@@ -85,6 +85,8 @@ pub struct ContactState {
     pub f_t: Vec3,
     /// The contact's rows are in the system.
     pub closed: bool,
+    /// Distance inside the surface's nearest edge (m; `+inf` for unbounded surfaces).
+    pub edge_margin: f64,
     /// World acceleration of the point (from the solved `q-ddot`).
     pub acceleration: Vec3,
     /// `J-dot q-dot` of the point.
@@ -380,6 +382,7 @@ fn assemble_contacts(
             slip_velocity: slip,
             slip_speed: slip.norm(),
             closed: mode.is_closed(),
+            edge_margin: contact.surface.edge_margin(&r),
             ..Default::default()
         };
         // The point's Jacobian and J-dot q-dot, open or closed: its acceleration follows from

@@ -219,19 +219,30 @@ impl<'a, C: Controller> System<'a, C> {
 
     /// Event functions of the current modes at the last evaluation, two per contact. A located
     /// event is a crossing from positive to negative (for the paper's law, any sign change of f_n).
+    ///
+    /// The third slot of a contact on a bounded surface (a rectangle) is the closed point's
+    /// distance inside the nearest edge: crossing it opens the contact. An open point over a
+    /// rectangle touches down when its gap crosses zero; beside it, its event value is its
+    /// distance to the rectangle's edge, which stays positive.
     pub fn events(&self, out: &mut [f64]) {
         for (c, (st, mode)) in self.cd.contacts.iter().zip(&self.modes).enumerate() {
+            let bounded = self.contacts[c].surface.is_bounded();
             let (a, b) = match *mode {
                 Mode::Bilateral => (st.f_n, 1.0),
+                Mode::Open if bounded && st.edge_margin < 0.0 => (st.gap.hypot(st.edge_margin), 1.0),
                 Mode::Open => (st.gap, 1.0),
                 Mode::Stick { .. } => (st.f_n, self.contacts[c].mu * st.f_n - st.f_t.norm()),
                 Mode::Slip { dir } => (st.f_n, st.slip_velocity.dot(&dir)),
             };
-            out[2 * c] = a;
-            out[2 * c + 1] = b;
+            out[EVENTS * c] = a;
+            out[EVENTS * c + 1] = b;
+            out[EVENTS * c + 2] = if bounded && mode.is_closed() { st.edge_margin } else { 1.0 };
         }
     }
 }
+
+/// Event slots per contact: the normal force or gap, the friction cone or sliding, the edge.
+pub const EVENTS: usize = 3;
 
 /// Energies stored at one state (J).
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
@@ -354,7 +365,7 @@ pub fn simulate<C: Controller>(
             let (r, _, _) = contact_kinematics(sys, &y, c);
             let s = &sys.contacts[c].surface;
             let gap = s.distance(&r) / s.gradient(&r).norm();
-            if gap <= 1e-9 {
+            if gap <= 1e-9 && s.edge_margin(&r) >= 0.0 {
                 settle_closed(sys, &mut run, t, &mut y, c, &mut stats)?;
             }
         }
@@ -433,14 +444,14 @@ pub fn simulate<C: Controller>(
         for (c, d) in run.slip_dir.iter_mut().enumerate() {
             let st = &sys.cd.contacts[c];
             *d = match sys.modes[c] {
-                Mode::Slip { .. } if fired.is_none_or(|slot| slot / 2 != c) && st.slip_speed > SLIP_SPEED_MIN => Some((st.slip_velocity / st.slip_speed, st.slip_speed)),
+                Mode::Slip { .. } if fired.is_none_or(|slot| slot / EVENTS != c) && st.slip_speed > SLIP_SPEED_MIN => Some((st.slip_velocity / st.slip_speed, st.slip_speed)),
                 _ => None,
             };
         }
         // Time the paper's bilateral table spends pulling (f_n < 0), linear within the step.
         for c in 0..sys.contacts.len() {
             if sys.modes[c] == Mode::Bilateral {
-                let (a, b) = (run.g_prev[2 * c], run.g_new[2 * c]);
+                let (a, b) = (run.g_prev[EVENTS * c], run.g_new[EVENTS * c]);
                 stats.pulling_time[c] += if a < 0.0 && b < 0.0 {
                     step_h
                 } else if a < 0.0 || b < 0.0 {
@@ -491,7 +502,7 @@ pub fn simulate<C: Controller>(
             if let Some((dir, speed)) = *d {
                 sys.modes[c] = Mode::Slip { dir };
                 // v_t . d at the step's end with the new d: the sliding speed.
-                run.g_new[2 * c + 1] = speed;
+                run.g_new[EVENTS * c + 1] = speed;
             }
         }
         let mut changed = false;
@@ -601,10 +612,10 @@ impl Runner {
     fn new(dim: usize, n_contacts: usize) -> Self {
         Runner {
             stages: Stages::new(dim),
-            g_prev: vec![0.0; 2 * n_contacts],
-            g_new: vec![0.0; 2 * n_contacts],
-            g_try: vec![0.0; 2 * n_contacts],
-            g_lo: vec![0.0; 2 * n_contacts],
+            g_prev: vec![0.0; EVENTS * n_contacts],
+            g_new: vec![0.0; EVENTS * n_contacts],
+            g_try: vec![0.0; EVENTS * n_contacts],
+            g_lo: vec![0.0; EVENTS * n_contacts],
             slip_dir: vec![None; n_contacts],
             y_out: DVector::zeros(dim),
             f_out: DVector::zeros(dim),
@@ -644,13 +655,13 @@ fn track_gap<C: Controller>(sys: &System<'_, C>, stats: &mut RunStats) {
 
 /// The first event slot that crossed, if any.
 fn first_crossing(modes: &[Mode], g0: &[f64], g1: &[f64]) -> Option<usize> {
-    (0..g0.len()).find(|&k| crossed(modes[k / 2], k % 2, g0[k], g1[k]))
+    (0..g0.len()).find(|&k| crossed(modes[k / EVENTS], k % EVENTS, g0[k], g1[k]))
 }
 
 fn crossed(mode: Mode, slot: usize, a: f64, b: f64) -> bool {
     match (mode, slot) {
         (Mode::Bilateral, 0) => (a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0),
-        (Mode::Bilateral, _) => false,
+        (Mode::Bilateral, 1) => false,
         _ => a > 0.0 && b <= 0.0,
     }
 }
@@ -744,11 +755,29 @@ fn step_to<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: 
 
 /// Mode change at a located event.
 fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: &mut DVector<f64>, slot: usize, stats: &mut RunStats) -> Result<(), SimError> {
-    let c = slot / 2;
+    let c = slot / EVENTS;
     let before = sys.modes[c];
     let name = sys.contacts[c].name.clone();
     let mut loss = 0.0;
-    match (before, slot % 2) {
+    let q_of = |y: &DVector<f64>| y.rows_range(sys.layout.q()).iter().copied().collect::<Vec<f64>>();
+    if slot % EVENTS == 2 {
+        // The point crossed an edge of its rectangle.
+        let r = sys.cd.contacts[c].position;
+        if before == Mode::Bilateral {
+            return Err(SimError::Contact {
+                t,
+                q: q_of(y),
+                what: format!(
+                    "contact `{name}` reached the edge of its rectangle at {:?}: the paper's bilateral law holds the point on the surface and cannot let it go past the edge; use law = \"coulomb\" (the contact opens at the edge), a larger half_size, or a plane",
+                    [r.x, r.y, r.z]
+                ),
+            });
+        }
+        sys.modes[c] = Mode::Open;
+        stats.events.push(ContactEvent { t, contact: name, from: before.name(), to: "open (edge)", energy_loss: 0.0 });
+        return Ok(());
+    }
+    match (before, slot % EVENTS) {
         (Mode::Bilateral, _) => {
             // The paper's table starts or stops pulling: logged, nothing changes.
             run.eval(sys, t, y, stats)?;
@@ -757,6 +786,19 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
             return Ok(());
         }
         (Mode::Open, _) => {
+            let st = &sys.cd.contacts[c];
+            if st.edge_margin < 0.0 || st.gap.abs() > 1e-6 {
+                // Past a rectangle's edge and below its plane, the point came back under the
+                // table top: not a touchdown on its face.
+                return Err(SimError::Contact {
+                    t,
+                    q: q_of(y),
+                    what: format!(
+                        "contact `{name}` moved back under the edge of its rectangle from below (gap {:.3e} m): the table top has no underside or rim to touch",
+                        st.gap
+                    ),
+                });
+            }
             loss = impact(sys, run, t, y, c, stats)?;
         }
         (Mode::Stick { .. }, 0) | (Mode::Slip { .. }, 0) => {

@@ -95,9 +95,23 @@ pub struct ContactSpec {
     /// `false` for the unbraced arm.
     #[serde(default = "yes")]
     pub enabled: bool,
-    /// A named point of the robot.
-    #[serde(default = "elbow")]
-    pub point: String,
+    /// A named point of the robot (`"elbow"` when no other way of placing the point is given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<String>,
+    /// Or: a body (a link of the robot) and a point on it, `offset` in the body frame (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<[f64; 3]>,
+    /// Or: the point a fraction `along` of the way from `segment[0]` to `segment[1]` (two named
+    /// points fixed on one body), so where on a link to lean is one continuous key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segment: Option<[String; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub along: Option<f64>,
+    /// Names the contact's columns (default: the point's name, the body's, or `A-B` of the segment).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
     #[serde(default = "table")]
     pub surface: Surface,
     #[serde(default = "paper_law")]
@@ -300,9 +314,7 @@ impl Scenario {
             if !spec.enabled {
                 continue;
             }
-            let p = model
-                .point(&spec.point)
-                .ok_or_else(|| err(format!("{field}.point = \"{}\" is not a named point of the robot", spec.point)))?;
+            let p = contact_point(&model, spec, &field).map_err(err)?;
             spec.surface.validate().map_err(|e| err(format!("{field}.surface: {e}")))?;
             if !(spec.mu.is_finite() && spec.mu >= 0.0) {
                 return Err(err(format!("{field}.mu = {} must be finite and >= 0", spec.mu)));
@@ -312,13 +324,19 @@ impl Scenario {
             }
             if let Some(k) = contacts.iter().position(|c: &Contact| c.body == p.body && (c.point - p.position).norm() <= 1e-9) {
                 return Err(err(format!(
-                    "{field}.point = \"{}\" braces the same point as {}.point = \"{}\": two contacts on one point give equal constraint rows (a singular system); remove one or set {field}.enabled = false",
-                    spec.point, fields[k], contacts[k].name
+                    "{field} (point `{}`) braces the same point as {} (point `{}`): two contacts on one point give equal constraint rows (a singular system); remove one or set {field}.enabled = false",
+                    p.name, fields[k], contacts[k].name
+                )));
+            }
+            if let Some(k) = contacts.iter().position(|c: &Contact| c.name == p.name) {
+                return Err(err(format!(
+                    "{field} and {} are both named `{}` (their columns would clash): give {field}.name",
+                    fields[k], p.name
                 )));
             }
             fields.push(field.clone());
             contacts.push(Contact {
-                name: spec.point.clone(),
+                name: p.name.clone(),
                 body: p.body,
                 point: p.position,
                 surface: spec.surface,
@@ -379,6 +397,15 @@ impl Scenario {
         for (c, spec_field) in contacts.iter().zip(&fields) {
             let r = point_position(&data, c.body, &c.point);
             let gap = c.surface.distance(&r) / c.surface.gradient(&r).norm();
+            let margin = c.surface.edge_margin(&r);
+            if margin < 0.0 {
+                return Err(err(format!(
+                    "the initial pose puts {spec_field} point `{}` at {:?}, {:.4e} m beyond the edge of its rectangle: move the rectangle (surface.point, half_size) or the pose",
+                    c.name,
+                    [r.x, r.y, r.z],
+                    -margin
+                )));
+            }
             if gap.abs() > 1e-6 {
                 return Err(err(format!(
                     "the initial pose puts {spec_field} point `{}` at {:?}, {gap:.4e} m off its surface: fix initial.q (or use brace.x), or set {spec_field}.enabled = false",
@@ -429,6 +456,100 @@ impl Scenario {
         let f = &self.file;
         crate::control::PdVoltage::new(&self.model, self.kp.clone(), self.kd.clone(), f.controller.reading, f.path.clone(), self.ik.clone())
     }
+}
+
+/// Where a contact's point is: a named point, a body and an offset, or a fraction along a segment
+/// between two named points. The point's name, body and position in the body frame.
+fn contact_point(model: &Model, spec: &ContactSpec, field: &str) -> Result<crate::model::Point, String> {
+    let named = |key: &str, name: &str| {
+        model.point(name).cloned().ok_or_else(|| {
+            let names: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
+            format!("{field}.{key} = \"{name}\" is not a named point of the robot (its points: {})", names.join(", "))
+        })
+    };
+    let given = [("point", spec.point.is_some()), ("body", spec.body.is_some()), ("segment", spec.segment.is_some())];
+    if given.iter().filter(|g| g.1).count() > 1 {
+        let keys: Vec<String> = given.iter().filter(|g| g.1).map(|g| format!("{field}.{}", g.0)).collect();
+        return Err(format!("{} are given: place the point one way, by {field}.point, {field}.body (+ offset) or {field}.segment (+ along)", keys.join(" and ")));
+    }
+    if spec.offset.is_some() && spec.body.is_none() {
+        return Err(format!("{field}.offset needs {field}.body (the link whose frame it is given in)"));
+    }
+    if spec.along.is_some() != spec.segment.is_some() {
+        return Err(if spec.along.is_some() {
+            format!("{field}.along needs {field}.segment = [\"A\", \"B\"] (the two named points it runs between)")
+        } else {
+            format!("{field}.segment needs {field}.along = s, the fraction of the way from the first point to the second (0 to 1)")
+        });
+    }
+    let mut p = if let Some(body) = &spec.body {
+        let b = model.body_index(body).ok_or_else(|| {
+            let names: Vec<&str> = model.bodies.iter().map(|b| b.name.as_str()).collect();
+            format!("{field}.body = \"{body}\" is not a moving link of the robot (its links: {})", names.join(", "))
+        })?;
+        let offset = spec.offset.unwrap_or([0.0; 3]);
+        if !offset.iter().all(|x| x.is_finite()) {
+            return Err(format!("{field}.offset = {offset:?} must be three finite numbers (m, in the frame of {body})"));
+        }
+        crate::model::Point { name: body.clone(), body: b, position: Vec3::from(offset) }
+    } else if let (Some([a, b]), Some(s)) = (&spec.segment, spec.along) {
+        if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
+            return Err(format!("{field}.along = {} must be in [0, 1] (0 at {a}, 1 at {b})", show(s)));
+        }
+        let (pa, pb) = (named("segment[0]", a)?, named("segment[1]", b)?);
+        let name = format!("{a}-{b}");
+        // The ends are the named points themselves, on their own bodies.
+        if s == 0.0 {
+            crate::model::Point { name, ..pa }
+        } else if s == 1.0 {
+            crate::model::Point { name, ..pb }
+        } else {
+            let (body, xa, xb) = common_body(model, &pa, &pb).ok_or_else(|| {
+                format!(
+                    "{field}.segment = [\"{a}\", \"{b}\"]: the points are on links `{}` and `{}` and no link carries both (a point moves with its parent link only when it lies on the joint axis between them); name two points of one link",
+                    model.bodies[pa.body].name, model.bodies[pb.body].name
+                )
+            })?;
+            crate::model::Point { name, body, position: xa * (1.0 - s) + xb * s }
+        }
+    } else {
+        named("point", spec.point.as_deref().unwrap_or("elbow"))?
+    };
+    if let Some(name) = &spec.name {
+        if name.is_empty() || name.contains([',', '"', '\n']) {
+            return Err(format!("{field}.name = {name:?} must be a nonempty name without commas or quotes (it names CSV columns)"));
+        }
+        p.name = name.clone();
+    }
+    Ok(p)
+}
+
+/// A body on which both points are fixed and their positions in its frame: the body of one of
+/// them, when the other's lies on every joint axis between the two (so it does not move in it).
+fn common_body(model: &Model, a: &crate::model::Point, b: &crate::model::Point) -> Option<(usize, Vec3, Vec3)> {
+    if a.body == b.body {
+        return Some((a.body, a.position, b.position));
+    }
+    if let Some(xb) = express_on_ancestor(model, b, a.body) {
+        return Some((a.body, a.position, xb));
+    }
+    express_on_ancestor(model, a, b.body).map(|xa| (b.body, xa, b.position))
+}
+
+/// The point's position in the frame of body `to`, if `to` is an ancestor of its body and the
+/// point lies on the axis of every (revolute) joint between them.
+fn express_on_ancestor(model: &Model, p: &crate::model::Point, to: usize) -> Option<Vec3> {
+    let (mut k, mut x) = (p.body, p.position);
+    while k != to {
+        let j = &model.joints[k];
+        if j.kind != JointKind::Revolute || x.cross(&j.axis).norm() > 1e-12 * (1.0 + x.norm()) {
+            return None;
+        }
+        // At q = 0 the joint transform is the identity: x in the parent's frame.
+        x = j.placement.r + j.placement.e.transpose() * x;
+        k = model.parents[k]?;
+    }
+    Some(x)
 }
 
 fn parse_file(v: toml::Value) -> Result<(), toml::de::Error> {
@@ -561,7 +682,7 @@ fn reach_check(model: &Model, data: &mut Data, mut ik: SubChainIk, path: &Path, 
 fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Brace, surface: &Surface) -> Result<nalgebra::DVector<f64>, String> {
     let n = model.nv();
     if body != 1 || !model.joints[..2].iter().all(|j| j.kind == JointKind::Revolute) {
-        return Err("brace.x needs the braced point on the second body of a chain whose first two joints are revolute".into());
+        return Err("brace.x needs the braced point on the second body of a chain whose first two joints are revolute (the paper's planar arm); for a spatial arm give initial.q with the contact point on its surface".into());
     }
     let h = match *surface {
         Surface::Plane { point: p, normal } | Surface::Rectangle { point: p, normal, .. } => {
@@ -580,7 +701,7 @@ fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Bra
     forward_kinematics(model, data, &q);
     for j in &model.joints[..2] {
         if (j.axis.abs() - Vec3::z()).norm() > 1e-12 {
-            return Err("brace.x needs the first two joints about z (a planar arm)".into());
+            return Err("brace.x needs the first two joints about z (the paper's planar arm); for a spatial arm give initial.q with the contact point on its surface".into());
         }
     }
     let base = data.o_pos[0];
