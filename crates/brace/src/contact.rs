@@ -246,6 +246,42 @@ impl Mode {
     }
 }
 
+/// A constant wrench on a body point (the hand's tool pressing on the paper): `force` (N) and
+/// `torque` (N m) in the world frame. Its generalized force is `tau_ext = J^T f + J_w^T tau`, with
+/// `J` the point's linear Jacobian and `J_w` the body's angular one; its power `f . v + tau . w`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExternalWrench {
+    pub body: usize,
+    /// Point of application in body coordinates.
+    pub point: Vec3,
+    pub force: Vec3,
+    pub torque: Vec3,
+}
+
+impl ExternalWrench {
+    /// `tau_ext` into `out`. Needs the kinematics of the state ([`crate::algorithms::forward_kinematics`]).
+    pub fn generalized_force(&self, model: &crate::model::Model, data: &crate::model::Data, out: &mut nalgebra::DVector<f64>) {
+        out.fill(0.0);
+        let x = crate::algorithms::point_position(data, self.body, &self.point);
+        let mut next = Some(self.body);
+        while let Some(j) = next {
+            next = model.parents[j];
+            let axis = data.o_rot[j] * model.joints[j].axis;
+            out[j] = match model.joints[j].kind {
+                crate::model::JointKind::Revolute => self.force.dot(&axis.cross(&(x - data.o_pos[j]))) + self.torque.dot(&axis),
+                crate::model::JointKind::Prismatic => self.force.dot(&axis),
+            };
+        }
+    }
+
+    /// Power of the wrench (W). Needs the velocities of the state ([`crate::algorithms::update_kinematics`]).
+    pub fn power(&self, data: &crate::model::Data) -> f64 {
+        let v = crate::algorithms::point_velocity(data, self.body, &self.point);
+        let w = data.o_rot[self.body] * data.v[self.body].w;
+        self.force.dot(&v) + self.torque.dot(&w)
+    }
+}
+
 /// Two unit vectors spanning the plane orthogonal to `n`.
 pub fn tangent_basis(n: &Vec3) -> (Vec3, Vec3) {
     let pick = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };

@@ -54,6 +54,9 @@ pub struct Energy {
     pub normal_work: f64,
     /// Kinetic energy lost at impacts (J).
     pub impact_loss: f64,
+    /// Work done on the arm by the external wrench at the hand (`hand_force`), when there is one (J).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub external_work: Option<f64>,
     /// Changes of the stored energies (J).
     pub magnetic_change: f64,
     pub rotor_kinetic_change: f64,
@@ -64,7 +67,7 @@ pub struct Energy {
     pub balance_residual: f64,
     /// `E - (copper + magnetic + rotor kinetic + gear + W)` (J).
     pub electrical_residual: f64,
-    /// `W - (link kinetic + potential + joint + friction - normal work + impacts)` (J).
+    /// `W (+ external work) - (link kinetic + potential + joint + friction - normal work + impacts)` (J).
     pub link_residual: f64,
 }
 
@@ -184,10 +187,14 @@ pub fn interval(
     let potential_change = e1.potential - e0.potential;
     let electrical_residual =
         electrical_sum - (copper + magnetic_change + (rotor_change - j_ir - j_pr) + gear + work_sum);
-    let link_residual = work_sum
+    let external_work = rec.column_index("external_work").map(|_| diff("external_work"));
+    let mut link_residual = work_sum
         - ((link_change - j_il - j_pl) + (potential_change - j_pp) + joint
             + friction_loss
             - normal_work);
+    if let Some(w) = external_work {
+        link_residual += w;
+    }
     let energy = Energy {
         efficiency: work_sum / electrical_sum,
         work,
@@ -200,6 +207,7 @@ pub fn interval(
         friction_loss,
         normal_work,
         impact_loss,
+        external_work,
         magnetic_change,
         rotor_kinetic_change: rotor_change,
         link_kinetic_change: link_change,

@@ -131,6 +131,10 @@ pub struct ConstrainedData {
     pub mass: DMatrix<f64>,
     /// `h + g` of the last evaluation.
     pub bias: DVector<f64>,
+    /// Generalized external force added to the right-hand side of Eq (20) when `external` is set
+    /// (the hand's wrench, [`crate::contact::ExternalWrench`]); the caller writes it.
+    pub tau_ext: DVector<f64>,
+    pub external: bool,
     /// World-frame linear Jacobian of each contact point (3 x n).
     pub jacobians: Vec<Matrix3xX<f64>>,
     rows: DMatrix<f64>,
@@ -165,6 +169,8 @@ impl ConstrainedData {
             lambda: DVector::zeros(mmax),
             mass: DMatrix::zeros(n, n),
             bias: DVector::zeros(n),
+            tau_ext: DVector::zeros(n),
+            external: false,
             jacobians: vec![Matrix3xX::zeros(n); n_contacts],
             rows: DMatrix::zeros(mmax, n),
             basis: DMatrix::zeros(mmax, n),
@@ -259,6 +265,11 @@ pub fn constrained_dynamics_from_kinematics(
             }
         }
         cd.rhs[k] -= cd.bias[k] + model.damping_total[k] * qd[k];
+    }
+    if cd.external {
+        for k in 0..n {
+            cd.rhs[k] += cd.tau_ext[k];
+        }
     }
 
     assemble_contacts(model, data, cd, contacts, modes, opts.baumgarte, false);

@@ -371,6 +371,19 @@ impl Model {
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
     }
+
+    /// Fold a rigid payload into body `body`: `mass` (kg) with its centre `com` and rotational
+    /// inertia `inertia_com` about that centre, both in the body frame. The body's mass, first
+    /// moment and rotational inertia about its origin add exactly (Featherstone's `I_1 + I_2`);
+    /// its centre of mass and inertia about it follow.
+    pub fn add_payload(&mut self, body: usize, mass: f64, com: Vec3, inertia_com: Mat3) {
+        let b = &mut self.bodies[body];
+        b.inertia = b.inertia + Inertia::from_com(mass, com, inertia_com);
+        b.mass = b.inertia.m;
+        b.com = if b.mass > 0.0 { b.inertia.h / b.mass } else { Vec3::zeros() };
+        let cx = crate::spatial::skew(&b.com);
+        b.inertia_com = b.inertia.i_o + cx * cx * b.mass;
+    }
 }
 
 fn validate_body_finite(b: &Body) -> Result<(), (String, String)> {

@@ -17,7 +17,7 @@ use crate::algorithms::{
     rotor_kinetic_energy, update_kinematics, velocity_impulse, ConstrainedData, ConstrainedOptions, DynamicsError,
 };
 use crate::algorithms::constrained::SLIP_SPEED_MIN;
-use crate::contact::{Contact, ContactLaw, Mode};
+use crate::contact::{Contact, ContactLaw, ExternalWrench, Mode};
 use crate::control::Controller;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
@@ -31,6 +31,8 @@ pub struct Layout {
     pub n: usize,
     /// Number of contacts.
     pub k: usize,
+    /// An external wrench acts (the hand force): one more quadrature, its work, at the end.
+    pub external: bool,
 }
 
 impl Layout {
@@ -76,8 +78,12 @@ impl Layout {
     pub fn contact(&self, c: usize) -> usize {
         5 * self.n + 9 + 2 * c
     }
-    pub fn len(&self) -> usize {
+    /// Work of the external wrench (J), when there is one.
+    pub fn external_work(&self) -> usize {
         5 * self.n + 9 + 2 * self.k
+    }
+    pub fn len(&self) -> usize {
+        5 * self.n + 9 + 2 * self.k + usize::from(self.external)
     }
 }
 
@@ -150,6 +156,8 @@ pub struct System<'a, C: Controller> {
     pub last_t: f64,
     /// Cumulative kinetic/potential energy jumps at impacts and projections (J).
     pub jumps: Jumps,
+    /// A constant wrench at a body point (the hand force), its work a quadrature of its own.
+    pub external: Option<ExternalWrench>,
 }
 
 /// Energy jumps of the state at impacts (inelastic, <= 0) and at projections (J), cumulative.
@@ -181,7 +189,8 @@ impl<'a, C: Controller> System<'a, C> {
             data: Data::new(model),
             cd: ConstrainedData::new(model, contacts.len()),
             modes,
-            layout: Layout { n, k: contacts.len() },
+            layout: Layout { n, k: contacts.len(), external: false },
+            external: None,
             q: DVector::zeros(n),
             qd: DVector::zeros(n),
             i: DVector::zeros(n),
@@ -189,6 +198,14 @@ impl<'a, C: Controller> System<'a, C> {
             last_t: 0.0,
             jumps: Jumps::default(),
         }
+    }
+
+    /// Apply a constant external wrench (the hand force) during the run.
+    pub fn with_external(mut self, wrench: Option<ExternalWrench>) -> Self {
+        self.external = wrench;
+        self.layout.external = wrench.is_some();
+        self.cd.external = wrench.is_some();
+        self
     }
 
     fn split(&mut self, y: &DVector<f64>) {
@@ -261,6 +278,9 @@ impl<C: Controller> Rhs for System<'_, C> {
         // The kinematics once, for the controller and the dynamics.
         update_kinematics(model, &mut self.data, &self.q, &self.qd);
         self.controller.input_with_kinematics(model, t, &self.q, &self.qd, &self.i, &self.data, &mut self.u);
+        if let Some(w) = &self.external {
+            w.generalized_force(model, &self.data, &mut self.cd.tau_ext);
+        }
         constrained_dynamics_from_kinematics(
             model,
             &mut self.data,
@@ -299,6 +319,9 @@ impl<C: Controller> Rhs for System<'_, C> {
         dy[l.joint_loss()] = joint;
         dy[l.friction_work()] = cd.contacts.iter().map(|c| c.friction_power()).sum();
         dy[l.normal_work()] = cd.contacts.iter().map(|c| c.normal_power()).sum();
+        if let Some(w) = &self.external {
+            dy[l.external_work()] = w.power(&self.data);
+        }
         for (c, st) in cd.contacts.iter().enumerate() {
             let (slip, fnv) = if st.closed { (st.slip_speed, st.f_n) } else { (0.0, 0.0) };
             dy[l.contact(c)] = slip;

@@ -84,6 +84,9 @@ pub(super) fn columns<C: Controller>(sys: &System<'_, C>) -> Vec<String> {
         cols.push(format!("{}_slip_distance", c.name));
         cols.push(format!("{}_fn_integral", c.name));
     }
+    if sys.layout.external {
+        cols.push("external_work".to_string());
+    }
     for s in ["jump_impact_link", "jump_impact_rotor", "jump_projection_link", "jump_projection_rotor", "jump_projection_potential"] {
         cols.push(s.to_string());
     }

@@ -75,7 +75,7 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     let f: &ScenarioFile = &s.file;
     let controller = s.controller();
     let opts = SimOptions { integrator: f.integrator, duration: f.duration, output_rate: f.output_rate, projection: f.projection, dynamics: f.dynamics };
-    let mut sys = System::new(model, &s.contacts, f.dynamics, controller, Some(s.hand));
+    let mut sys = System::new(model, &s.contacts, f.dynamics, controller, Some(s.hand)).with_external(s.hand_wrench);
     let mut rec = Recorder::new();
     let zero = DVector::zeros(n);
     let (_, stats) = simulate(&mut sys, &opts, &s.q0, &zero, &zero, &mut rec)?;

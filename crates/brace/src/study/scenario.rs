@@ -55,6 +55,30 @@ pub struct ScenarioFile {
     /// Largest accepted shortfall of the hand path beyond the free links' reach (m).
     #[serde(default = "default_margin")]
     pub reach_margin: f64,
+    /// A rigid payload folded into the hand's body (or `payload.body`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadSpec>,
+    /// A constant world-frame force at the hand point (N), e.g. a pen pressing on the paper.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_force: Option<[f64; 3]>,
+    /// A constant world-frame torque on the hand's body (N m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_torque: Option<[f64; 3]>,
+}
+
+/// A payload: mass (kg), centre of mass (m) and inertia about it (kg m^2,
+/// `[ixx, iyy, izz, ixy, ixz, iyz]`), both in the frame of the body carrying it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSpec {
+    pub mass: f64,
+    #[serde(default)]
+    pub com: [f64; 3],
+    #[serde(default)]
+    pub inertia: [f64; 6],
+    /// The link carrying it (default: the body of `controller.hand`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<String>,
 }
 
 fn default_rate() -> f64 {
@@ -247,6 +271,8 @@ pub struct Scenario {
     /// of sampled path times that are out of reach.
     pub reach_shortfall: f64,
     pub reach_fraction: f64,
+    /// `hand_force` and `hand_torque` at the hand point.
+    pub hand_wrench: Option<crate::contact::ExternalWrench>,
 }
 
 impl Scenario {
@@ -299,7 +325,7 @@ impl Scenario {
             return Err(err(format!("controller.type = \"{}\" is unknown: use \"pd-voltage\"", file.controller.kind)));
         }
         let robot_path = dir.join(&file.robot);
-        let model = crate::model::load_robot(&robot_path).map_err(|e| err(format!("robot: {e}")))?;
+        let mut model = crate::model::load_robot(&robot_path).map_err(|e| err(format!("robot: {e}")))?;
         let n = model.nv();
         let kp = file.controller.kp.expand(n, "controller.kp").map_err(err)?;
         let kd = file.controller.kd.expand(n, "controller.kd").map_err(err)?;
@@ -354,6 +380,38 @@ impl Scenario {
             .point(&file.controller.hand)
             .ok_or_else(|| err(format!("controller.hand = \"{}\" is not a named point of the robot", file.controller.hand)))?
             .clone();
+        if let Some(p) = &file.payload {
+            let body = match &p.body {
+                Some(name) => model.body_index(name).ok_or_else(|| {
+                    let names: Vec<&str> = model.bodies.iter().map(|b| b.name.as_str()).collect();
+                    err(format!("payload.body = \"{name}\" is not a moving link of the robot (its links: {})", names.join(", ")))
+                })?,
+                None => hand.body,
+            };
+            let inertia = check_payload(p).map_err(err)?;
+            model.add_payload(body, p.mass, Vec3::from(p.com), inertia);
+        }
+        let hand_wrench = match (file.hand_force, file.hand_torque) {
+            (None, None) => None,
+            (f, tq) => {
+                for (key, v) in [("hand_force", f), ("hand_torque", tq)] {
+                    if let Some(v) = v {
+                        if !v.iter().all(|x| x.is_finite() && x.abs() <= bounds::MAX_HAND_FORCE) {
+                            return Err(err(format!(
+                                "{key} = {v:?} must be three finite numbers of at most {} in size (world frame, N or N m)",
+                                show(bounds::MAX_HAND_FORCE)
+                            )));
+                        }
+                    }
+                }
+                Some(crate::contact::ExternalWrench {
+                    body: hand.body,
+                    point: hand.position,
+                    force: Vec3::from(f.unwrap_or([0.0; 3])),
+                    torque: Vec3::from(tq.unwrap_or([0.0; 3])),
+                })
+            }
+        };
         let mut data = Data::new(&model);
 
         // Initial pose.
@@ -436,6 +494,7 @@ impl Scenario {
             hand: (hand.body, hand.position),
             reach_shortfall,
             reach_fraction,
+            hand_wrench,
         })
     }
 
@@ -456,6 +515,33 @@ impl Scenario {
         let f = &self.file;
         crate::control::PdVoltage::new(&self.model, self.kp.clone(), self.kd.clone(), f.controller.reading, f.path.clone(), self.ik.clone())
     }
+}
+
+/// The payload's inertia about its centre, checked: finite, and one a rigid body can have
+/// (principal moments >= 0, each at most the sum of the other two).
+fn check_payload(p: &PayloadSpec) -> Result<crate::spatial::Mat3, String> {
+    if !(p.mass.is_finite() && p.mass >= 0.0 && p.mass <= bounds::MAX_PAYLOAD) {
+        return Err(format!("payload.mass = {} must be in [0, {}] kg", show(p.mass), show(bounds::MAX_PAYLOAD)));
+    }
+    if !p.com.iter().all(|x| x.is_finite()) {
+        return Err(format!("payload.com = {:?} must be three finite numbers (m, body frame)", p.com));
+    }
+    let [ixx, iyy, izz, ixy, ixz, iyz] = p.inertia;
+    if !p.inertia.iter().all(|x| x.is_finite()) {
+        return Err(format!("payload.inertia = {:?} must be six finite numbers [ixx, iyy, izz, ixy, ixz, iyz] (kg m^2)", p.inertia));
+    }
+    let i = crate::spatial::Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    let e = i.symmetric_eigenvalues();
+    let tol = 1e-12 * (1.0 + e.abs().max());
+    let sum = e.sum();
+    if e.iter().any(|&l| l < -tol || l > sum - l + tol) {
+        return Err(format!(
+            "payload.inertia = {:?} is not the inertia of a rigid body (principal moments {:?} must be >= 0 and each at most the sum of the other two)",
+            p.inertia,
+            [e[0], e[1], e[2]]
+        ));
+    }
+    Ok(i)
 }
 
 /// Where a contact's point is: a named point, a body and an offset, or a fraction along a segment
@@ -588,6 +674,9 @@ pub mod bounds {
     pub const MAX_TOL: f64 = 1.0;
     /// Distances: reach_margin, controller.ik_soft_band (m).
     pub const MAX_MARGIN: f64 = 10.0;
+    /// Payload mass (kg) and the size of each component of the hand force (N) and torque (N m).
+    pub const MAX_PAYLOAD: f64 = 1e4;
+    pub const MAX_HAND_FORCE: f64 = 1e6;
     /// Period of a periodic path (s): below a millisecond the desired rates overflow the dynamics.
     pub const MIN_PERIOD: f64 = 1e-3;
     pub const MAX_PERIOD: f64 = 1e6;
