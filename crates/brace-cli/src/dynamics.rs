@@ -25,6 +25,10 @@ pub struct Args {
     /// Joint torques: adds `qdd`, the forward dynamics with motor inertia and damping.
     #[arg(long, allow_hyphen_values = true)]
     tau: Option<String>,
+    /// A sticking 3D point contact `LINK:x,y,z` (the point in the link's frame; repeatable):
+    /// adds `contact.qdd` and `contact.forces` (world frame, N, on the robot) for the torques `--tau`.
+    #[arg(long, allow_hyphen_values = true)]
+    contact: Vec<String>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -43,8 +47,22 @@ pub fn run(a: Args) -> Result<()> {
     let terms = DynamicsTerms::compute(&model, &q, qd.as_deref(), qdd.as_deref(), tau.as_deref())
         .map_err(|e| anyhow::anyhow!("--{e}"))
         .with_context(|| format!("robot {}", a.robot.display()))?;
+    let contact = if a.contact.is_empty() {
+        None
+    } else {
+        let tau = tau.as_deref().ok_or_else(|| anyhow::anyhow!("--contact needs --tau (the joint torques)"))?;
+        let points = a.contact.iter().map(|c| contact_point(&model, c)).collect::<Result<Vec<_>>>()?;
+        let cdyn = brace::terms::ContactDynamics::compute(&model, &q, qd.as_deref(), tau, &points)
+            .map_err(|e| anyhow::anyhow!("--{e}"))
+            .with_context(|| format!("robot {}", a.robot.display()))?;
+        Some(cdyn)
+    };
     if a.json {
-        return crate::print_stdout(&serde_json::to_string(&terms)?);
+        let mut v = serde_json::to_value(&terms)?;
+        if let (Some(c), serde_json::Value::Object(m)) = (&contact, &mut v) {
+            m.insert("contact".into(), serde_json::to_value(c)?);
+        }
+        return crate::print_stdout(&serde_json::to_string(&v)?);
     }
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:>12.6}")).collect::<Vec<_>>().join(" ");
     let mut text = format!("robot {} ({} joints: {})\nmass matrix M(q), links alone [kg m^2]:\n", model.name, model.nv(), terms.joints.join(", "));
@@ -61,5 +79,25 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(r) = &terms.qdd {
         text += &format!("\nqdd, forward dynamics [rad/s^2]: {}", fmt(r));
     }
+    if let Some(c) = &contact {
+        text += &format!("\nqdd, contacts held [rad/s^2]:   {}", fmt(&c.qdd));
+        for (k, f) in c.forces.iter().enumerate() {
+            text += &format!("\ncontact {} ({}) force [N]:      {}", k + 1, a.contact[k], fmt(f));
+        }
+    }
     crate::print_stdout(&text)
+}
+
+/// `LINK:x,y,z`: a link of the model and a point in its frame.
+fn contact_point(model: &brace::Model, s: &str) -> Result<(usize, brace::spatial::Vec3)> {
+    let (link, xyz) = s.split_once(':').ok_or_else(|| anyhow::anyhow!("--contact {s:?} must be LINK:x,y,z (a link name, a point in its frame)"))?;
+    let body = model.body_index(link).ok_or_else(|| {
+        let names: Vec<&str> = model.bodies.iter().map(|b| b.name.as_str()).collect();
+        anyhow::anyhow!("--contact {s:?}: `{link}` is not a moving link of the robot (its links: {})", names.join(", "))
+    })?;
+    let p = vector("contact", xyz)?;
+    if p.len() != 3 {
+        anyhow::bail!("--contact {s:?}: the point needs 3 coordinates x,y,z, got {}", p.len());
+    }
+    Ok((body, brace::spatial::Vec3::new(p[0], p[1], p[2])))
 }

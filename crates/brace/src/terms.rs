@@ -79,3 +79,65 @@ impl DynamicsTerms {
         })
     }
 }
+
+/// Forward dynamics with sticking 3D point contacts (each point held still: three rows), as
+/// [`crate::algorithms::constrained_dynamics`] solves them: `qdd` and each contact's force on the
+/// robot in the world frame (N). For a robot without motors (`tau` is the joint torque).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ContactDynamics {
+    pub qdd: Vec<f64>,
+    pub forces: Vec<[f64; 3]>,
+}
+
+impl ContactDynamics {
+    /// `points`: (body, point in body coordinates) of each sticking contact.
+    pub fn compute(model: &Model, q: &[f64], qd: Option<&[f64]>, tau: &[f64], points: &[(usize, crate::spatial::Vec3)]) -> Result<ContactDynamics, String> {
+        use crate::algorithms::{forward_kinematics, point_position, ConstrainedData, ConstrainedOptions};
+        use crate::contact::{Contact, ContactLaw, Mode, Surface};
+        let n = model.nv();
+        if let Some(k) = model.motors.iter().position(|m| m.is_some()) {
+            return Err(format!("contact: joint `{}` has a motor; contact dynamics here take joint torques (a robot without motors)", model.joints[k].name));
+        }
+        let q = check_vector("q", q, n)?;
+        let qd = match qd {
+            Some(v) => check_vector("qd", v, n)?,
+            None => DVector::zeros(n),
+        };
+        let tau = check_vector("tau", tau, n)?;
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &q);
+        let contacts: Vec<Contact> = points
+            .iter()
+            .enumerate()
+            .map(|(k, &(body, point))| {
+                let r = point_position(&data, body, &point);
+                Contact {
+                    name: format!("c{k}"),
+                    body,
+                    point,
+                    surface: Surface::Plane { point: [r.x, r.y, r.z], normal: [0.0, 0.0, 1.0] },
+                    law: ContactLaw::Coulomb,
+                    mu: 0.0,
+                    slip_eps: 0.0,
+                }
+            })
+            .collect();
+        let modes: Vec<Mode> = contacts.iter().map(|c| Mode::Stick { anchor: point_position(&data, c.body, &c.point) }).collect();
+        let mut cd = ConstrainedData::new(model, contacts.len());
+        let opts = ConstrainedOptions { baumgarte: 0.0, ..Default::default() };
+        crate::algorithms::constrained_dynamics(model, &mut data, &mut cd, &contacts, &modes, &opts, &q, &qd, &DVector::zeros(n), &tau)
+            .map_err(|e| format!("contact: {e}"))?;
+        if cd.active_rows() != 3 * contacts.len() {
+            return Err(format!(
+                "contact: the points can move in only {} independent directions of the {} held; the contact forces are not unique",
+                cd.active_rows(),
+                3 * contacts.len()
+            ));
+        }
+        let forces = cd.contacts.iter().map(|st| {
+            let f = st.normal * st.f_n + st.f_t;
+            [f.x, f.y, f.z]
+        });
+        Ok(ContactDynamics { qdd: cd.qdd.iter().copied().collect(), forces: forces.collect() })
+    }
+}
