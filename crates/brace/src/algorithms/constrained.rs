@@ -484,9 +484,18 @@ fn friction_direction(st: &ContactState, contact: &Contact, mode: &Mode) -> Vec3
     match *mode {
         Mode::Bilateral => st.slip_velocity / (st.slip_speed.powi(2) + contact.slip_eps.powi(2)).sqrt(),
         // Starting to slide from rest, the velocity is round-off and drift: its direction means
-        // nothing until it is clearly larger, so the mode's direction holds until then.
+        // nothing until it is clearly larger, so the mode's direction holds at rest and hands
+        // over to the velocity's smoothly (C1) as the speed reaches SLIP_SPEED_MIN: a sliding
+        // direction that turns away from the mode's (a 2D slip starting at the cone's edge) makes
+        // no jump in the force, which the integrator would crawl through.
         Mode::Slip { dir } => {
-            if st.slip_speed > SLIP_SPEED_MIN { st.slip_velocity / st.slip_speed } else { dir }
+            let x = st.slip_speed / SLIP_SPEED_MIN;
+            if x >= 1.0 {
+                st.slip_velocity / st.slip_speed
+            } else {
+                let w = st.slip_velocity + dir * (SLIP_SPEED_MIN * (1.0 - x) * (1.0 - x));
+                w.try_normalize(0.0).unwrap_or(dir)
+            }
         }
         Mode::Stick { .. } | Mode::Open => Vec3::zeros(),
     }
