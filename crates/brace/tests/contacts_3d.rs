@@ -111,3 +111,261 @@ fn arm7_braced_on_a_plane_closes_its_energy_balance_with_friction_payload_hand_f
     assert!(stats.events.iter().filter(|e| e.to == "stick").count() >= 2 && stats.events.iter().any(|e| e.from == "stick" && e.to == "slip"));
     assert!(stats.steps + stats.rejected < 20_000, "bounded work: {} steps, {} rejected", stats.steps, stats.rejected);
 }
+
+/// A block on the table y = 0 under carriages along x and z (friction_2d.rs's cross slide).
+fn cross_slide(m1: f64, mz: f64, m2: f64) -> Model {
+    let link = |name: &str, m: f64, joint: &str, axis: &str| {
+        format!("[[links]]\nname = \"{name}\"\nmass = {m}\ncom = [0.0, 0.0, 0.0]\ninertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]\n[links.joint]\nname = \"{joint}\"\ntype = \"prismatic\"\naxis = {axis}\n")
+    };
+    let text = format!(
+        "gravity = [0.0, -9.81, 0.0]\n{}{}{}",
+        link("cx", m1, "x", "[1.0, 0.0, 0.0]"),
+        link("cz", mz, "z", "[0.0, 0.0, 1.0]"),
+        link("block", m2, "y", "[0.0, 1.0, 0.0]")
+    );
+    brace::model::parse_robot_toml("cross-slide", &text).unwrap()
+}
+
+/// A block sliding along x at v0 toward the edge x = x_e of a table top decelerates at
+/// a = mu m2 g / (m1 + mz + m2), so it reaches the edge at t = (v0 - sqrt(v0^2 - 2 a (x_e - x0))) / a:
+/// the contact opens there (a located event), and the block then falls past the edge without
+/// touching down again. Under the paper's bilateral law the run stops at the edge with the reason.
+#[test]
+fn a_block_sliding_off_a_table_top_opens_its_contact_at_the_edge_at_the_instant_solved_by_hand() {
+    let (m1, mz, m2, mu, g) = (1.0, 0.5, 2.0, 0.3, 9.81);
+    let model = cross_slide(m1, mz, m2);
+    let (x_e, v0) = (0.1, 1.0);
+    // Centre at x = -0.2, half length 0.3 along an axis given out of the plane (projected in).
+    let top = Surface::Rectangle { point: [-0.2, 0.0, 0.05], normal: [0.0, 1.0, 0.0], axis: [2.0, 0.7, 0.0], half_size: [0.3, 0.5] };
+    let block = |law| [Contact { name: "block".into(), body: 2, point: Vec3::zeros(), surface: top, law, mu, slip_eps: 1e-3 }];
+    let contacts = block(ContactLaw::Coulomb);
+    let o = tight(0.4);
+    let mut sys = System::new(&model, &contacts, o.dynamics, ConstantInput(DVector::zeros(3)), None);
+    let mut rec = Recorder::new();
+    let qd0 = DVector::from_vec(vec![v0, 0.0, 0.0]);
+    let (y, stats) = simulate(&mut sys, &o, &DVector::zeros(3), &qd0, &DVector::zeros(3), &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    let a = mu * m2 * g / (m1 + mz + m2);
+    let t_edge = (v0 - (v0 * v0 - 2.0 * a * x_e).sqrt()) / a;
+    let names: Vec<(&str, &str)> = stats.events.iter().map(|e| (e.from, e.to)).collect();
+    assert_eq!(names, [("slip", "open (edge)")], "{:?}", stats.events);
+    let ev = &stats.events[0];
+    assert!((ev.t - t_edge).abs() < 1e-9, "opens at {} s, by hand {t_edge} s", ev.t);
+    // Then it falls freely from rest in y, carrying its speed along x at the edge.
+    let (t_end, v_edge) = (0.4, v0 - a * t_edge);
+    let fall = -0.5 * g * (t_end - t_edge).powi(2);
+    assert!((y[2] - fall).abs() < 1e-9, "falls to y = {}, by hand {fall}", y[2]);
+    assert!((y[0] - (x_e + v_edge * (t_end - t_edge))).abs() < 1e-9 && (y[3] - v_edge).abs() < 1e-10);
+    let gap = rec.column("block_gap").unwrap();
+    assert!(gap.iter().all(|g| *g <= 1e-12) && *gap.last().unwrap() < -0.1);
+
+    // The paper's bilateral table cannot let go: the run stops at the edge and says why.
+    let contacts = block(ContactLaw::Paper);
+    let mut sys = System::new(&model, &contacts, o.dynamics, ConstantInput(DVector::zeros(3)), None);
+    let e = simulate(&mut sys, &o, &DVector::zeros(3), &qd0, &DVector::zeros(3), &mut Recorder::new()).unwrap_err().to_string();
+    assert!(e.contains("contact `block` reached the edge of its rectangle") && e.contains("law = \"coulomb\""), "{e}");
+    let t_stop: f64 = e.trim_start_matches("at t = ").split(' ').next().unwrap().parse().unwrap();
+    // Under the paper's law the friction is regularised (slip_eps): the edge comes a little later.
+    assert!(t_stop > t_edge && t_stop < t_edge + 1e-3, "stops at {t_stop} s (Coulomb edge at {t_edge} s)");
+}
+
+/// A point mass (massless carriages along x and z, the mass on a y slide: the same mass m in every
+/// direction) held on a rail, the cylinder of radius R about the z axis, without gravity or
+/// friction: it circles at its initial speed v around the axis while drifting along it at w, and
+/// the rail pulls it in with f_n = -m v^2 / R (the curvature term alone holds it on; no Baumgarte).
+#[test]
+fn a_point_on_a_rail_circles_it_with_the_normal_force_m_v2_over_r() {
+    let (m, r, v, w) = (1.5, 0.3, 1.2, 0.4);
+    let slide = |name: &str, parent: &str, axis: &str| {
+        format!("<joint name=\"{name}\" type=\"prismatic\"><parent link=\"{parent}\"/><child link=\"c{name}\"/><axis xyz=\"{axis}\"/><limit lower=\"-9\" upper=\"9\" effort=\"1\" velocity=\"1\"/></joint>\n")
+    };
+    let urdf = format!(
+        "<robot name=\"rail\"><link name=\"base\"/>{}<link name=\"cx\"/>{}<link name=\"cz\"/>{}<link name=\"cy\"><inertial><origin xyz=\"0 0 0\"/><mass value=\"{m}\"/><inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.01\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link></robot>",
+        slide("x", "base", "1 0 0"),
+        slide("z", "cx", "0 0 1"),
+        slide("y", "cz", "0 1 0")
+    );
+    let side = parse_sidecar("rail.sidecar.toml", "gravity = [0.0, 0.0, 0.0]").unwrap();
+    let model = parse_urdf("rail.urdf", &urdf, Some(&side)).unwrap();
+    let rail = Surface::Cylinder { point: [0.0, 0.0, -1.0], axis: [0.0, 0.0, 3.0], radius: r };
+    let contacts = [Contact { name: "bead".into(), body: 2, point: Vec3::zeros(), surface: rail, law: ContactLaw::Paper, mu: 0.0, slip_eps: 1e-3 }];
+    let o = tight(3.0);
+    let mut sys = System::new(&model, &contacts, o.dynamics, ConstantInput(DVector::zeros(3)), None);
+    let mut rec = Recorder::new();
+    let q0 = DVector::from_vec(vec![r, 0.0, 0.0]);
+    let qd0 = DVector::from_vec(vec![0.0, w, v]);
+    let (y, stats) = simulate(&mut sys, &o, &q0, &qd0, &DVector::zeros(3), &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    let f_n = rec.column("bead_fn").unwrap();
+    let expect = -m * v * v / r;
+    let worst = f_n.iter().map(|f| (f - expect).abs()).fold(0.0, f64::max);
+    assert!(worst <= 1e-8 * expect.abs(), "f_n off m v^2 / R = {} by {worst:e}", -expect);
+    assert!(stats.max_gap <= 1e-9, "drift {:e} m", stats.max_gap);
+    // Where it is after 3 s: angle v t / R around the axis, w t along it.
+    let th = v * 3.0 / r;
+    assert!((y[0] - r * th.cos()).abs() < 1e-8 && (y[2] - r * th.sin()).abs() < 1e-8 && (y[1] - 3.0 * w).abs() < 1e-9, "{:?}", y.rows(0, 3));
+    assert!(((y[3] * y[3] + y[5] * y[5]).sqrt() - v).abs() < 1e-9, "speed around the rail");
+}
+
+/// A scenario on arm7 with the given `[contact]` table body and the contact point at `at` (world)
+/// on a horizontal plane through it.
+fn arm7_scenario(contact: &str, plane_z: f64, extra: &str) -> Result<Scenario, String> {
+    let robot = common::repo_path("scenarios/robots/arm7.urdf");
+    let text = format!(
+        r#"robot = "{}"
+duration = 0.1
+{extra}
+[initial]
+q = [0.3, 0.9, 0.2, 1.2, 0.1, -0.4, 0.2]
+[contact]
+{contact}
+surface = {{ type = "plane", point = [0.0, 0.0, {plane_z:?}], normal = [0.0, 0.0, 1.0] }}
+law = "coulomb"
+mu = 0.3
+[controller]
+type = "pd-voltage"
+kp = 20.0
+kd = 2.0
+braced_point = "link4"
+hand = "link7"
+[path]
+type = "line"
+from = [0.64128, -0.06513, 0.29344]
+to = [0.65128, -0.06013, 0.29344]
+period = 2.0
+[integrator]
+method = "dormand-prince"
+rtol = 1e-8
+atol = 1e-10
+"#,
+        robot.display()
+    );
+    Scenario::from_text("test.toml", std::path::Path::new("."), &text, &[]).map_err(|e| e.to_string())
+}
+
+fn q0() -> DVector<f64> {
+    DVector::from_vec(vec![0.3, 0.9, 0.2, 1.2, 0.1, -0.4, 0.2])
+}
+
+fn world(model: &Model, q: &DVector<f64>, body: usize, p: &Vec3) -> Vec3 {
+    let mut data = Data::new(model);
+    forward_kinematics(model, &mut data, q);
+    point_position(&data, body, p)
+}
+
+/// `contact.along` runs from one named point to the other: 0 and 1 are those points' contacts
+/// exactly (same body, same coordinates), and in between the point is fixed on the segment
+/// between them at every pose. link5's origin lies on joint 5's axis, so it is a point of link 4.
+#[test]
+fn contact_along_a_segment_is_the_named_points_at_its_ends_and_on_the_segment_between() {
+    let model = arm7();
+    let (p4, p5) = (model.point_or_link("link4").unwrap(), model.point_or_link("link5").unwrap());
+    let (r4, r5) = (world(&model, &q0(), p4.body, &p4.position), world(&model, &q0(), p5.body, &p5.position));
+    for (s, named, r) in [(0.0, "link4", r4), (1.0, "link5", r5)] {
+        let a = arm7_scenario(&format!("segment = [\"link4\", \"link5\"]\nalong = {s:?}"), r.z, "").unwrap();
+        let b = arm7_scenario(&format!("point = \"{named}\""), r.z, "").unwrap();
+        let (ca, cb) = (&a.contacts[0], &b.contacts[0]);
+        assert_eq!((ca.body, ca.point), (cb.body, cb.point), "along = {s}");
+        assert_eq!(ca.name, "link4-link5");
+    }
+    let mut rng_q = 0.37f64;
+    for s in [0.25, 0.6] {
+        let r = r4 * (1.0 - s) + r5 * s;
+        let sc = arm7_scenario(&format!("segment = [\"link4\", \"link5\"]\nalong = {s}"), r.z, "").unwrap();
+        let c = &sc.contacts[0];
+        assert_eq!(c.body, p4.body);
+        for _ in 0..5 {
+            let q = DVector::from_fn(7, |k, _| {
+                rng_q = (rng_q * 7.13 + 0.29 * k as f64).fract();
+                3.0 * rng_q - 1.5
+            });
+            let want = world(&model, &q, p4.body, &p4.position) * (1.0 - s) + world(&model, &q, p5.body, &p5.position) * s;
+            assert!((world(&model, &q, c.body, &c.point) - want).norm() < 1e-14, "along = {s} off the segment");
+        }
+    }
+    // body + offset: the point in the link's frame.
+    let off = Vec3::new(0.02, -0.01, 0.1);
+    let r = world(&model, &q0(), p4.body, &off);
+    let sc = arm7_scenario("body = \"link4\"\noffset = [0.02, -0.01, 0.1]\nname = \"elbow_pad\"", r.z, "").unwrap();
+    assert_eq!((sc.contacts[0].body, sc.contacts[0].point, sc.contacts[0].name.as_str()), (p4.body, off, "elbow_pad"));
+}
+
+#[test]
+fn a_badly_placed_contact_point_is_refused_naming_the_field() {
+    let cases = [
+        ("segment = [\"link4\", \"link5\"]\nalong = 1.5", "contact.along = 1.5 must be in [0, 1]"),
+        ("segment = [\"link4\", \"link5\"]", "contact.segment needs contact.along"),
+        ("along = 0.5", "contact.along needs contact.segment"),
+        ("segment = [\"link2\", \"link5\"]\nalong = 0.5", "no link carries both"),
+        ("segment = [\"link4\", \"wrist\"]\nalong = 0.5", "contact.segment[1] = \"wrist\" is neither a named point of the robot (its points: none) nor one of its moving links"),
+        ("body = \"forearm\"", "contact.body = \"forearm\" is not a moving link of the robot (its links: link1"),
+        ("point = \"link4\"\nbody = \"link4\"", "contact.point and contact.body are given"),
+        ("offset = [0.0, 0.0, 0.1]", "contact.offset needs contact.body"),
+    ];
+    for (contact, want) in cases {
+        let e = arm7_scenario(contact, 0.0, "").unwrap_err();
+        assert!(e.contains(want), "{contact:?}: {e}");
+    }
+    let e = arm7_scenario("point = \"link4\"", 0.0, "payload = { mass = -1.0 }").unwrap_err();
+    assert!(e.contains("payload.mass = -1 must be in [0, 10000] kg"), "{e}");
+    let e = arm7_scenario("point = \"link4\"", 0.0, "payload = { mass = 1.0, inertia = [1.0, 1.0, 3.0, 0.0, 0.0, 0.0] }").unwrap_err();
+    assert!(e.contains("is not the inertia of a rigid body"), "{e}");
+    let e = arm7_scenario("point = \"link4\"", 0.0, "hand_force = [0.0, 1e9, 0.0]").unwrap_err();
+    assert!(e.contains("hand_force = [0.0, 1000000000.0, 0.0] must be three finite numbers"), "{e}");
+    // brace.x is the planar arm's: refused for arm7 with what to do instead.
+    let r = world(&arm7(), &q0(), 3, &Vec3::zeros());
+    let e = arm7_scenario("point = \"link4\"", r.z, "").map(|_| ()).and_then(|_| {
+        let robot = common::repo_path("scenarios/robots/arm7.urdf");
+        let text = format!("robot = \"{}\"\nduration = 0.1\n[brace]\nx = 0.5\n[contact]\npoint = \"link4\"\n[controller]\ntype = \"pd-voltage\"\nkp = 1.0\nkd = 1.0\nbraced_point = \"link4\"\nhand = \"link7\"\n[path]\ntype = \"line\"\nfrom = [0.6, 0.0, 0.3]\nto = [0.61, 0.0, 0.3]\nperiod = 2.0\n[integrator]\nmethod = \"rk4\"\nstep = 1e-3\n", robot.display());
+        Scenario::from_text("t.toml", std::path::Path::new("."), &text, &[]).map(|_| ()).map_err(|e| e.to_string())
+    });
+    assert!(e.unwrap_err().contains("for a spatial arm give initial.q"));
+}
+
+/// The payload folded into link 7 gives the model of a URDF whose link 7 carries the combined
+/// body (mass, centre and inertia about it by the parallel-axis theorem, computed here): M and g
+/// equal to 1e-12 at random poses.
+#[test]
+fn a_payload_folded_in_equals_a_urdf_that_carries_it() {
+    let (pm, pc) = (0.8, Vec3::new(0.01, -0.02, 0.07));
+    let pi = Mat3::new(3e-3, 2e-4, -1e-4, 2e-4, 2.5e-3, 1e-4, -1e-4, 1e-4, 1.2e-3);
+    let base = arm7();
+    let b = base.bodies[6].clone();
+    let m = b.mass + pm;
+    let c = (b.com * b.mass + pc * pm) / m;
+    let shift = |mass: f64, d: Vec3| (Mat3::identity() * d.norm_squared() - d * d.transpose()) * mass;
+    let ic = b.inertia_com + shift(b.mass, b.com - c) + pi + shift(pm, pc - c);
+    let text = std::fs::read_to_string(common::repo_path("scenarios/robots/arm7.urdf")).unwrap();
+    let start = text.find("<link name=\"link7\">").unwrap();
+    let carried = format!(
+        "<link name=\"link7\"><inertial><origin xyz=\"{:?} {:?} {:?}\" rpy=\"0 0 0\"/><mass value=\"{m:?}\"/><inertia ixx=\"{:?}\" iyy=\"{:?}\" izz=\"{:?}\" ixy=\"{:?}\" ixz=\"{:?}\" iyz=\"{:?}\"/></inertial></link></robot>",
+        c.x, c.y, c.z, ic[(0, 0)], ic[(1, 1)], ic[(2, 2)], ic[(0, 1)], ic[(0, 2)], ic[(1, 2)]
+    );
+    let reference = parse_urdf("arm7-carrying.urdf", &(text[..start].to_string() + &carried), None).unwrap();
+    let mut folded = base.clone();
+    folded.add_payload(6, pm, pc, pi);
+    // And through the scenario key, on the hand's body.
+    let r = world(&base, &q0(), 3, &Vec3::zeros());
+    let sc = arm7_scenario("point = \"link4\"", r.z, "payload = { mass = 0.8, com = [0.01, -0.02, 0.07], inertia = [3e-3, 2.5e-3, 1.2e-3, 2e-4, -1e-4, 1e-4] }").unwrap();
+    assert_eq!(sc.model.bodies[6], folded.bodies[6]);
+    let (mut d1, mut d2) = (Data::new(&folded), Data::new(&reference));
+    let (mut g1, mut g2) = (DVector::zeros(7), DVector::zeros(7));
+    let mut x = 0.11f64;
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..20 {
+        let q = DVector::from_fn(7, |_, _| {
+            x = (x * 9.73 + 0.123).fract();
+            3.0 * x - 1.5
+        });
+        crba(&folded, &mut d1, &q);
+        crba(&reference, &mut d2, &q);
+        gravity_torques(&folded, &mut d1, &q, &mut g1);
+        gravity_torques(&reference, &mut d2, &q, &mut g2);
+        worst.0 = worst.0.max((&d1.mass - &d2.mass).abs().max());
+        worst.1 = worst.1.max((&g1 - &g2).abs().max());
+    }
+    assert!(worst.0 <= 1e-12 && worst.1 <= 1e-12, "M off by {:e}, g by {:e}", worst.0, worst.1);
+    // Not vacuous: without the payload, M and g differ by far more.
+    let (mut d0, q) = (Data::new(&base), q0());
+    crba(&base, &mut d0, &q);
+    crba(&reference, &mut d2, &q);
+    assert!((&d0.mass - &d2.mass).abs().max() > 1e-3);
+}

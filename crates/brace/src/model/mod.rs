@@ -367,6 +367,14 @@ impl Model {
         self.points.iter().find(|p| p.name == name)
     }
 
+    /// A named point, or else the origin of the link of that name (a URDF's moving links are
+    /// bodies, not points).
+    pub fn point_or_link(&self, name: &str) -> Option<Point> {
+        self.point(name).cloned().or_else(|| {
+            self.body_index(name).map(|body| Point { name: name.to_string(), body, position: Vec3::zeros() })
+        })
+    }
+
     /// Index of a body by name.
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)

@@ -373,13 +373,11 @@ impl Scenario {
         }
 
         let braced = model
-            .point(&file.controller.braced_point)
-            .ok_or_else(|| err(format!("controller.braced_point = \"{}\" is not a named point of the robot", file.controller.braced_point)))?
-            .clone();
+            .point_or_link(&file.controller.braced_point)
+            .ok_or_else(|| err(format!("controller.braced_point = \"{}\" {}", file.controller.braced_point, not_a_point(&model))))?;
         let hand = model
-            .point(&file.controller.hand)
-            .ok_or_else(|| err(format!("controller.hand = \"{}\" is not a named point of the robot", file.controller.hand)))?
-            .clone();
+            .point_or_link(&file.controller.hand)
+            .ok_or_else(|| err(format!("controller.hand = \"{}\" {}", file.controller.hand, not_a_point(&model))))?;
         if let Some(p) = &file.payload {
             let body = match &p.body {
                 Some(name) => model.body_index(name).ok_or_else(|| {
@@ -544,14 +542,22 @@ fn check_payload(p: &PayloadSpec) -> Result<crate::spatial::Mat3, String> {
     Ok(i)
 }
 
+/// "is not ...": what a point name may be, with the robot's names.
+fn not_a_point(model: &Model) -> String {
+    let points: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
+    let links: Vec<&str> = model.bodies.iter().map(|b| b.name.as_str()).collect();
+    format!(
+        "is neither a named point of the robot (its points: {}) nor one of its moving links (the link's origin: {})",
+        if points.is_empty() { "none".to_string() } else { points.join(", ") },
+        links.join(", ")
+    )
+}
+
 /// Where a contact's point is: a named point, a body and an offset, or a fraction along a segment
 /// between two named points. The point's name, body and position in the body frame.
 fn contact_point(model: &Model, spec: &ContactSpec, field: &str) -> Result<crate::model::Point, String> {
     let named = |key: &str, name: &str| {
-        model.point(name).cloned().ok_or_else(|| {
-            let names: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
-            format!("{field}.{key} = \"{name}\" is not a named point of the robot (its points: {})", names.join(", "))
-        })
+        model.point_or_link(name).ok_or_else(|| format!("{field}.{key} = \"{name}\" {}", not_a_point(model)))
     };
     let given = [("point", spec.point.is_some()), ("body", spec.body.is_some()), ("segment", spec.segment.is_some())];
     if given.iter().filter(|g| g.1).count() > 1 {
