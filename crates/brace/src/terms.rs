@@ -126,7 +126,12 @@ impl ContactDynamics {
         let mut cd = ConstrainedData::new(model, contacts.len());
         let opts = ConstrainedOptions { baumgarte: 0.0, ..Default::default() };
         crate::algorithms::constrained_dynamics(model, &mut data, &mut cd, &contacts, &modes, &opts, &q, &qd, &DVector::zeros(n), &tau)
-            .map_err(|e| format!("contact: {e}"))?;
+            .map_err(|e| match e {
+                crate::algorithms::DynamicsError::Singular { .. } => {
+                    "contact: the points cannot all be held at this pose (their constraint rows are dependent: a point on a joint axis it cannot leave, or more held directions than the joints give)".to_string()
+                }
+                e => format!("contact: {e}"),
+            })?;
         if cd.active_rows() != 3 * contacts.len() {
             return Err(format!(
                 "contact: the points can move in only {} independent directions of the {} held; the contact forces are not unique",
