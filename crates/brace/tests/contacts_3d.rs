@@ -369,3 +369,67 @@ fn a_payload_folded_in_equals_a_urdf_that_carries_it() {
     crba(&reference, &mut d2, &q);
     assert!((&d0.mass - &d2.mass).abs().max() > 1e-3);
 }
+
+/// Through the scenario file: arm7 tracking a short line with the origin of link 4 braced on a
+/// table (coulomb), a payload in its hand and a pen force at link 7. The summary reports the hand
+/// force's work and the energy balance closes with it; without the force the term is absent.
+#[test]
+fn a_scenario_with_payload_and_hand_force_reports_the_force_work_and_closes_its_balance() {
+    let r = world(&arm7(), &q0(), 3, &Vec3::zeros());
+    let extra = "payload = { mass = 0.5, com = [0.0, 0.0, 0.03] }\nhand_force = [1.0, 0.0, -5.0]\nhand_torque = [0.0, 0.2, 0.0]";
+    let tight = "[dynamics]\nbaumgarte = 0.0";
+    let sc = arm7_scenario("point = \"link4\"", r.z, &format!("{extra}\n{tight}")).unwrap();
+    let out = brace::study::run::run(&sc).unwrap_or_else(|e| panic!("{e}"));
+    let e = &out.summary.energy;
+    let w = e.external_work.expect("external work reported");
+    assert!(w.abs() > 1e-4, "the hand force does work: {w}");
+    let scale = e.work_sum.abs() + w.abs() + e.potential_change.abs() + e.link_kinetic_change.abs();
+    assert!(e.link_residual.abs() <= 1e-6 * scale, "link balance {} of {scale}", e.link_residual);
+    let fw = out.recorder.column("friction_work").unwrap();
+    assert!(fw.windows(2).all(|p| p[1] <= p[0] + 1e-15), "friction work never rises");
+    let json = serde_json::to_value(&out.summary).unwrap();
+    assert!(json["energy"]["external_work"].is_number() && json["scenario"]["file"]["payload"]["mass"] == 0.5);
+    // Unloaded, the term is absent and the run differs.
+    let plain = brace::study::run::run(&arm7_scenario("point = \"link4\"", r.z, tight).unwrap()).unwrap();
+    assert!(plain.summary.energy.external_work.is_none());
+    assert!(serde_json::to_value(&plain.summary).unwrap()["energy"].get("external_work").is_none());
+    assert!((plain.summary.energy.work_sum - e.work_sum).abs() > 1e-6);
+}
+
+/// A block at rest under carriages of unequal mass (M_x = m1 + mz + m2 along x, M_z = mz + m2
+/// along z), pushed by F = (F_x, F_z) beyond mu m2 g: it slides in a straight line along the unit
+/// d with M^-1 (F - mu m2 g d) parallel to d (solved here by bisection on the angle), not along F.
+#[test]
+fn a_push_beyond_the_cone_on_an_anisotropic_slide_slips_along_the_direction_solved_by_hand() {
+    let (m1, mz, m2, mu, g) = (3.0, 0.5, 2.0, 0.3, 9.81);
+    let (fx, fz) = (6.0, 5.0);
+    let model = cross_slide(m1, mz, m2);
+    let (mx, mzz, fric) = (m1 + mz + m2, mz + m2, mu * m2 * g);
+    // Cross product of a(d) and d as a function of the angle of d; its root in the push's quadrant.
+    let cross = |th: f64| {
+        let (dx, dz) = (th.cos(), th.sin());
+        let (ax, az) = ((fx - fric * dx) / mx, (fz - fric * dz) / mzz);
+        ax * dz - az * dx
+    };
+    let (mut lo, mut hi) = (0.0, std::f64::consts::FRAC_PI_2);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (cross(mid) > 0.0) == (cross(lo) > 0.0) { lo = mid } else { hi = mid }
+    }
+    let th = 0.5 * (lo + hi);
+    let (dx, dz) = (th.cos(), th.sin());
+    let (ax, az) = ((fx - fric * dx) / mx, (fz - fric * dz) / mzz);
+    assert!((th - fz.atan2(fx)).abs() > 0.05, "the case is anisotropic enough to tell the directions apart");
+    let contacts = [Contact { name: "block".into(), body: 2, point: Vec3::zeros(), surface: Surface::table(0.0), law: ContactLaw::Coulomb, mu, slip_eps: 1e-3 }];
+    let o = tight(0.5);
+    let mut sys = System::new(&model, &contacts, o.dynamics, ConstantInput(DVector::from_vec(vec![fx, fz, 0.0])), None);
+    let mut rec = Recorder::new();
+    let (y, stats) = simulate(&mut sys, &o, &DVector::zeros(3), &DVector::zeros(3), &DVector::zeros(3), &mut rec).unwrap_or_else(|e| panic!("{e}"));
+    assert!(stats.events.is_empty(), "{:?}", stats.events);
+    let (t, vx, vz) = (rec.column("t").unwrap(), rec.column("qd1").unwrap(), rec.column("qd2").unwrap());
+    for k in 1..t.len() {
+        let v = (vx[k] * vx[k] + vz[k] * vz[k]).sqrt();
+        assert!((vx[k] / v - dx).abs() < 1e-9 && (vz[k] / v - dz).abs() < 1e-9, "t = {}: slides along ({}, {}), by hand ({dx}, {dz})", t[k], vx[k] / v, vz[k] / v);
+    }
+    assert!((y[0] - 0.5 * ax * 0.25).abs() < 1e-9 && (y[1] - 0.5 * az * 0.25).abs() < 1e-9, "at ({}, {}), by hand ({}, {})", y[0], y[1], 0.5 * ax * 0.25, 0.5 * az * 0.25);
+}

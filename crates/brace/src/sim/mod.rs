@@ -947,16 +947,97 @@ fn enter_slip<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, 
     if st.f_n < 0.0 {
         return open_or_painleve(sys, run, t, y, c, dir, stats);
     }
-    if st.acceleration.dot(&dir) < -1e-9 * (1.0 + st.acceleration.norm()) {
+    // At a located cone-edge event the sliding force equals the sticking one up to the event's
+    // tolerance, so the point's acceleration is of that (tiny) order, and in 2D not along `dir`
+    // exactly (the sliding direction turns at once to the consistent one, which the smooth
+    // hand-over of the friction direction follows). A Painleve case decelerates at the scale of
+    // gravity and the arm's own accelerations.
+    let scale = 1.0 + st.acceleration.norm() + sys.model.gravity.norm();
+    let at = st.acceleration - st.normal * st.normal.dot(&st.acceleration);
+    let across = (at - dir * at.dot(&dir)).norm();
+    if st.acceleration.dot(&dir) < -1e-6 * scale || across > 1e-6 * scale {
+        // In the tangent plane the push's direction and the sliding one differ (an anisotropic
+        // arm): slide along the direction Coulomb's law admits.
+        if let Some(d) = consistent_slip_direction(sys, run, t, y, c, dir, stats)? {
+            sys.modes[c] = Mode::Slip { dir: d };
+            run.eval(sys, t, y, stats)?;
+            if sys.cd.contacts[c].f_n < 0.0 {
+                return open_or_painleve(sys, run, t, y, c, d, stats);
+            }
+            return Ok(());
+        }
+        sys.modes[c] = Mode::Slip { dir };
+        run.eval(sys, t, y, stats)?;
         return Err(SimError::Contact {
             t,
             q: q_of(y, sys),
             what: format!(
-                "contact `{name}`: no consistent contact mode (Painleve paradox): sticking violates the friction cone but sliding along {dir:?} decelerates"
+                "contact `{name}`: no consistent contact mode (Painleve paradox): sticking violates the friction cone but sliding along {dir:?} decelerates, as does every other sliding direction of the tangent plane"
             ),
         });
     }
     Ok(())
+}
+
+/// The sliding direction Coulomb's law admits at closed contact `c` starting to slide: a unit `d`
+/// in the tangent plane such that the point, sliding along `d` (friction `-mu f_n d`), accelerates
+/// along `d` (`a_t = alpha d`, `alpha >= 0`, `f_n >= 0`). Found by scanning 72 directions of the
+/// tangent plane for sign changes of `n . (d x a_t)` and bisecting each; the root nearest `d0`
+/// (the push's direction), or `None` when there is none.
+#[allow(clippy::too_many_arguments)]
+fn consistent_slip_direction<C: Controller>(
+    sys: &mut System<'_, C>,
+    run: &mut Runner,
+    t: f64,
+    y: &DVector<f64>,
+    c: usize,
+    d0: Vec3,
+    stats: &mut RunStats,
+) -> Result<Option<Vec3>, SimError> {
+    let nrm = sys.cd.contacts[c].normal;
+    let (t1, t2) = crate::contact::tangent_basis(&nrm);
+    let th0 = d0.dot(&t2).atan2(d0.dot(&t1));
+    let dir = |th: f64| t1 * th.cos() + t2 * th.sin();
+    // (perpendicular part n . (d x a_t), along part a_t . d, f_n) sliding along the angle.
+    let mut probe = |sys: &mut System<'_, C>, run: &mut Runner, th: f64| -> Result<(f64, f64, f64), SimError> {
+        let d = dir(th);
+        sys.modes[c] = Mode::Slip { dir: d };
+        run.eval(sys, t, y, stats)?;
+        let st = &sys.cd.contacts[c];
+        let at = st.acceleration - nrm * nrm.dot(&st.acceleration);
+        Ok((nrm.dot(&d.cross(&at)), at.dot(&d), st.f_n))
+    };
+    const K: usize = 72;
+    let step = std::f64::consts::TAU / K as f64;
+    let mut best: Option<(f64, f64)> = None;
+    let (mut th_a, mut fa) = (th0, probe(sys, run, th0)?);
+    for k in 1..=K {
+        let th_b = th0 + step * k as f64;
+        let fb = probe(sys, run, th_b)?;
+        if (fa.0 <= 0.0) != (fb.0 <= 0.0) {
+            let (mut lo, mut hi, mut flo) = (th_a, th_b, fa.0);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                let fm = probe(sys, run, mid)?;
+                if (fm.0 <= 0.0) == (flo <= 0.0) {
+                    lo = mid;
+                    flo = fm.0;
+                } else {
+                    hi = mid;
+                }
+            }
+            let th = 0.5 * (lo + hi);
+            let f = probe(sys, run, th)?;
+            if f.1 >= 0.0 && f.2 >= 0.0 {
+                let dist = (th - th0).min(std::f64::consts::TAU - (th - th0));
+                if best.is_none_or(|(_, d)| dist < d) {
+                    best = Some((th, dist));
+                }
+            }
+        }
+        (th_a, fa) = (th_b, fb);
+    }
+    Ok(best.map(|(th, _)| dir(th)))
 }
 
 /// Sliding would need the surface to pull: open the contact, unless the open point then
