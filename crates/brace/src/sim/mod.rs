@@ -782,14 +782,14 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
     let before = sys.modes[c];
     let name = sys.contacts[c].name.clone();
     let mut loss = 0.0;
-    let q_of = |y: &DVector<f64>| y.rows_range(sys.layout.q()).iter().copied().collect::<Vec<f64>>();
     if slot % EVENTS == 2 {
         // The point crossed an edge of its rectangle.
+        run.eval(sys, t, y, stats)?;
         let r = sys.cd.contacts[c].position;
         if before == Mode::Bilateral {
             return Err(SimError::Contact {
                 t,
-                q: q_of(y),
+                q: y.rows_range(sys.layout.q()).iter().copied().collect(),
                 what: format!(
                     "contact `{name}` reached the edge of its rectangle at {:?}: the paper's bilateral law holds the point on the surface and cannot let it go past the edge; use law = \"coulomb\" (the contact opens at the edge), a larger half_size, or a plane",
                     [r.x, r.y, r.z]
@@ -809,18 +809,22 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
             return Ok(());
         }
         (Mode::Open, _) => {
-            let st = &sys.cd.contacts[c];
-            if st.edge_margin < 0.0 || st.gap.abs() > 1e-6 {
-                // Past a rectangle's edge and below its plane, the point came back under the
-                // table top: not a touchdown on its face.
-                return Err(SimError::Contact {
-                    t,
-                    q: q_of(y),
-                    what: format!(
-                        "contact `{name}` moved back under the edge of its rectangle from below (gap {:.3e} m): the table top has no underside or rim to touch",
-                        st.gap
-                    ),
-                });
+            if sys.contacts[c].surface.is_bounded() {
+                // The workspace may hold a recorder row's evaluation: the event's state first.
+                run.eval(sys, t, y, stats)?;
+                let st = &sys.cd.contacts[c];
+                if st.edge_margin < 0.0 || st.gap.abs() > 1e-6 {
+                    // Past a rectangle's edge and below its plane, the point came back under the
+                    // table top: not a touchdown on its face.
+                    return Err(SimError::Contact {
+                        t,
+                        q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                        what: format!(
+                            "contact `{name}` moved back under the edge of its rectangle from below (gap {:.3e} m): the table top has no underside or rim to touch",
+                            st.gap
+                        ),
+                    });
+                }
             }
             loss = impact(sys, run, t, y, c, stats)?;
         }
