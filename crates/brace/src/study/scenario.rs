@@ -392,14 +392,12 @@ impl Scenario {
         let hand_wrench = match (file.hand_force, file.hand_torque) {
             (None, None) => None,
             (f, tq) => {
-                for (key, v) in [("hand_force", f), ("hand_torque", tq)] {
-                    if let Some(v) = v {
-                        if !v.iter().all(|x| x.is_finite() && x.abs() <= bounds::MAX_HAND_FORCE) {
-                            return Err(err(format!(
-                                "{key} = {v:?} must be three finite numbers of at most {} in size (world frame, N or N m)",
-                                show(bounds::MAX_HAND_FORCE)
-                            )));
-                        }
+                for (key, v) in [("hand_force", f), ("hand_torque", tq)].into_iter().filter_map(|(k, v)| v.map(|v| (k, v))) {
+                    if !v.iter().all(|x| x.is_finite() && x.abs() <= bounds::MAX_HAND_FORCE) {
+                        return Err(err(format!(
+                            "{key} = {v:?} must be three finite numbers of at most {} in size (world frame, N or N m)",
+                            show(bounds::MAX_HAND_FORCE)
+                        )));
                     }
                 }
                 Some(crate::contact::ExternalWrench {
