@@ -85,6 +85,8 @@ pub struct ContactState {
     pub f_t: Vec3,
     /// The contact's rows are in the system.
     pub closed: bool,
+    /// Distance inside the surface's nearest edge (m; `+inf` for unbounded surfaces).
+    pub edge_margin: f64,
     /// World acceleration of the point (from the solved `q-ddot`).
     pub acceleration: Vec3,
     /// `J-dot q-dot` of the point.
@@ -129,6 +131,10 @@ pub struct ConstrainedData {
     pub mass: DMatrix<f64>,
     /// `h + g` of the last evaluation.
     pub bias: DVector<f64>,
+    /// Generalized external force added to the right-hand side of Eq (20) when `external` is set
+    /// (the hand's wrench, [`crate::contact::ExternalWrench`]); the caller writes it.
+    pub tau_ext: DVector<f64>,
+    pub external: bool,
     /// World-frame linear Jacobian of each contact point (3 x n).
     pub jacobians: Vec<Matrix3xX<f64>>,
     rows: DMatrix<f64>,
@@ -163,6 +169,8 @@ impl ConstrainedData {
             lambda: DVector::zeros(mmax),
             mass: DMatrix::zeros(n, n),
             bias: DVector::zeros(n),
+            tau_ext: DVector::zeros(n),
+            external: false,
             jacobians: vec![Matrix3xX::zeros(n); n_contacts],
             rows: DMatrix::zeros(mmax, n),
             basis: DMatrix::zeros(mmax, n),
@@ -257,6 +265,11 @@ pub fn constrained_dynamics_from_kinematics(
             }
         }
         cd.rhs[k] -= cd.bias[k] + model.damping_total[k] * qd[k];
+    }
+    if cd.external {
+        for k in 0..n {
+            cd.rhs[k] += cd.tau_ext[k];
+        }
     }
 
     assemble_contacts(model, data, cd, contacts, modes, opts.baumgarte, false);
@@ -380,6 +393,7 @@ fn assemble_contacts(
             slip_velocity: slip,
             slip_speed: slip.norm(),
             closed: mode.is_closed(),
+            edge_margin: contact.surface.edge_margin(&r),
             ..Default::default()
         };
         // The point's Jacobian and J-dot q-dot, open or closed: its acceleration follows from
@@ -470,9 +484,18 @@ fn friction_direction(st: &ContactState, contact: &Contact, mode: &Mode) -> Vec3
     match *mode {
         Mode::Bilateral => st.slip_velocity / (st.slip_speed.powi(2) + contact.slip_eps.powi(2)).sqrt(),
         // Starting to slide from rest, the velocity is round-off and drift: its direction means
-        // nothing until it is clearly larger, so the mode's direction holds until then.
+        // nothing until it is clearly larger, so the mode's direction holds at rest and hands
+        // over to the velocity's smoothly (C1) as the speed reaches SLIP_SPEED_MIN: a sliding
+        // direction that turns away from the mode's (a 2D slip starting at the cone's edge) makes
+        // no jump in the force, which the integrator would crawl through.
         Mode::Slip { dir } => {
-            if st.slip_speed > SLIP_SPEED_MIN { st.slip_velocity / st.slip_speed } else { dir }
+            let x = st.slip_speed / SLIP_SPEED_MIN;
+            if x >= 1.0 {
+                st.slip_velocity / st.slip_speed
+            } else {
+                let w = st.slip_velocity + dir * (SLIP_SPEED_MIN * (1.0 - x) * (1.0 - x));
+                w.try_normalize(0.0).unwrap_or(dir)
+            }
         }
         Mode::Stick { .. } | Mode::Open => Vec3::zeros(),
     }
