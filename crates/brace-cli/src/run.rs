@@ -59,9 +59,10 @@ pub fn run_cmd(a: Args) -> Result<()> {
             "  e_x mean {:+.4} rms {:.4} max {:.4} m; e_y mean {:+.4} rms {:.4} max {:.4} m",
             s.tracking.ex.mean, s.tracking.ex.rms, s.tracking.ex.max, s.tracking.ey.mean, s.tracking.ey.rms, s.tracking.ey.max
         );
+        let eta = if s.energy.efficiency.is_nan() { "undefined (no net energy drawn)".to_string() } else { format!("{:.4}", s.energy.efficiency) };
         eprintln!(
-            "  W_sum {:.4} J, E_sum {:.4} J, eta {:.4}; balance residual {:.2e} J",
-            s.energy.work_sum, s.energy.electrical_sum, s.energy.efficiency, s.energy.balance_residual
+            "  W_sum {:.4} J, E_sum {:.4} J, eta {eta}; balance residual {:.2e} J",
+            s.energy.work_sum, s.energy.electrical_sum, s.energy.balance_residual
         );
         if let Some(c) = &s.contact {
             eprintln!("  f_n min {:.3} mean {:.3} max {:.3} N; slip {:.4} m; table pulling {:.3} s", c.fn_min, c.fn_mean, c.fn_max, c.slip_distance, c.pulling_time);

@@ -196,7 +196,9 @@ pub fn interval(
         link_residual += w;
     }
     let energy = Energy {
-        efficiency: work_sum / electrical_sum,
+        // Eq (39) is a ratio of work done to energy drawn: without net energy drawn (the motors
+        // returned energy, gravity or an external force doing the work) it has no meaning.
+        efficiency: if electrical_sum > 0.0 { work_sum / electrical_sum } else { f64::NAN },
         work,
         electrical,
         work_sum,

@@ -108,3 +108,21 @@ fn ur5_writes_on_the_table_braced_and_unbraced() {
     // Holding the forearm up costs tens of joules over the 5 s; resting it costs none of that.
     assert!(electrical[1] - electrical[0] > 10.0, "braced {} J vs unbraced {} J", electrical[0], electrical[1]);
 }
+
+/// Eq (39)'s efficiency is a ratio of work done to energy drawn; where the motors draw no net
+/// energy (the UR5's braced writing: the pen's descent gives back more than the wrists spend)
+/// it is undefined, reported as NaN (null in summary.json), and the optimiser ranks it last.
+#[test]
+fn efficiency_is_undefined_without_net_electrical_energy() {
+    let s = brace::study::Scenario::load(&common::repo_path("scenarios/spatial/ur5-writing-braced.toml"), &[("duration".into(), "2.0".into())]).unwrap();
+    let r = brace::study::run(&s).unwrap();
+    let e = &r.summary.energy;
+    assert!(e.electrical_sum <= 0.0, "the shipped braced writing draws net energy now ({} J): pick another case", e.electrical_sum);
+    assert!(e.efficiency.is_nan());
+    let obj = brace::study::optimize::Objective::parse("efficiency").unwrap();
+    assert_eq!(obj.cost(&r.summary), f64::INFINITY);
+    let u = brace::study::Scenario::load(&common::repo_path("scenarios/spatial/ur5-writing-unbraced.toml"), &[("duration".into(), "2.0".into())]).unwrap();
+    let ru = brace::study::run(&u).unwrap();
+    assert!(ru.summary.energy.electrical_sum > 0.0);
+    assert_eq!(ru.summary.energy.efficiency, ru.summary.energy.work_sum / ru.summary.energy.electrical_sum);
+}

@@ -74,7 +74,7 @@ impl Objective {
     /// What is minimised.
     pub fn cost(&self, s: &Summary) -> f64 {
         match self {
-            Objective::Efficiency => -s.energy.efficiency,
+            Objective::Efficiency => efficiency_cost(s.energy.efficiency),
             Objective::Weighted(t) => t.iter().map(|(w, o)| w * o.cost(s)).sum(),
             o => o.value(s),
         }
@@ -83,7 +83,7 @@ impl Objective {
     /// [`Objective::cost`] from a sweep row's flat metrics (the same numbers).
     pub fn cost_of_row(&self, r: &Row) -> f64 {
         match self {
-            Objective::Efficiency => -r.metric("energy.efficiency"),
+            Objective::Efficiency => efficiency_cost(r.metric("energy.efficiency")),
             Objective::ElectricalEnergy => r.metric("energy.electrical_sum"),
             Objective::RmsError => r.metric("tracking.rms"),
             Objective::Weighted(t) => t.iter().map(|(w, o)| w * o.cost_of_row(r)).sum(),
@@ -93,6 +93,12 @@ impl Objective {
     pub fn maximises(&self) -> bool {
         matches!(self, Objective::Efficiency)
     }
+}
+
+/// `-eta`, or the worst cost where eta is undefined (no net electrical energy drawn, so Eq 39's
+/// ratio means nothing): a -NaN would otherwise sort before every number.
+fn efficiency_cost(eta: f64) -> f64 {
+    if eta.is_nan() { f64::INFINITY } else { -eta }
 }
 
 /// A varied key and its bounds.
