@@ -505,6 +505,20 @@ impl SubChainIk {
         Ok(())
     }
 
+    /// Whether `target` is out of reach of the free links at the nominal braced pose, and by how
+    /// much: the `(clamped, shortfall)` that [`SubChainIk::desired_nominal`] reports, bit for bit.
+    /// The planar solver's answer is [`reach`] from the base of the free pair, a constant once the
+    /// first call has found it, so the joints are not solved for (a reach check over a path's
+    /// samples costs the samples, not an IK each); the DLS solver solves.
+    pub fn reach_nominal(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(bool, f64), String> {
+        if let (Solver::Planar { l, .. }, Some(base)) = (&self.solver, self.nominal_base) {
+            self.check_output(model, target, out)?;
+            return Ok(reach(base.base, l[0], l[1], target.pos));
+        }
+        self.desired_nominal(model, data, target, out)?;
+        Ok((out.clamped, out.shortfall))
+    }
+
     /// Paper Eq (34), `measured` reading, from kinematics already computed at the current state
     /// (`kin` after [`update_kinematics`] at `(q, q-dot)`; the pose of the braced bodies does not
     /// depend on the free joints, so the simulator's own kinematics serve). `None` when the

@@ -550,15 +550,16 @@ fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
 }
 
 /// Largest IK shortfall over the path at the nominal braced pose, and the fraction of samples
-/// out of reach.
+/// out of reach. [`SubChainIk::reach_nominal`]: on a planar free pair a sample costs the path's
+/// point and a distance, not an IK solve (the same figures, bit for bit).
 fn reach_check(model: &Model, data: &mut Data, mut ik: SubChainIk, path: &Path, duration: f64) -> (f64, f64) {
     let mut out = crate::ik::DesiredJoints::new(model.nv());
     let samples = 2000;
     let (mut worst, mut count) = (0.0f64, 0usize);
     for k in 0..=samples {
         let t = duration * k as f64 / samples as f64;
-        if ik.desired_nominal(model, data, &path.sample(t), &mut out).is_ok() && out.clamped {
-            worst = worst.max(out.shortfall);
+        if let Ok((true, shortfall)) = ik.reach_nominal(model, data, &path.sample(t), &mut out) {
+            worst = worst.max(shortfall);
             count += 1;
         }
     }

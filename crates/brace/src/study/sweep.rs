@@ -210,13 +210,22 @@ pub const CHECK_ALL_UP_TO: usize = 20_000;
 /// A sweep without its points spelled out: the scenario, the fixed overrides and the axes.
 /// Points are made on demand from their index ([`Plan::params`]), so a sweep of 10^6 points
 /// costs nothing before it runs.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Plan {
     pub scenario: PathBuf,
     /// Overrides applied to every point before the point's own.
     pub base: Vec<(String, String)>,
     pub axes: Vec<Axis>,
     total: usize,
+    /// The scenario file's text, read by the first [`Plan::load`] (or its read error): the points
+    /// of a sweep are made from one reading of the file.
+    text: std::sync::OnceLock<Result<String, String>>,
+}
+
+impl PartialEq for Plan {
+    fn eq(&self, o: &Plan) -> bool {
+        (&self.scenario, &self.base, &self.axes, self.total) == (&o.scenario, &o.base, &o.axes, o.total)
+    }
 }
 
 impl Plan {
@@ -235,7 +244,7 @@ impl Plan {
         let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())).ok_or_else(|| {
             SweepError::Spec(format!("the product of the axes' lengths ({}) overflows the point count", axes.iter().map(|a| a.values.len().to_string()).collect::<Vec<_>>().join(" x ")))
         })?;
-        Ok(Plan { scenario: scenario.into(), base, axes, total })
+        Ok(Plan { scenario: scenario.into(), base, axes, total, text: Default::default() })
     }
 
     /// Number of points.
@@ -259,7 +268,13 @@ impl Plan {
         let params = self.params(index);
         let mut ov = self.base.clone();
         ov.extend(params.iter().cloned());
-        Scenario::load(&self.scenario, &ov).map_err(|source| SweepError::Point { index, at: label(&params), source })
+        let path = &self.scenario;
+        let point = |source| SweepError::Point { index, at: label(&params), source };
+        // As Scenario::load, the file read once for every point.
+        let text = self.text.get_or_init(|| std::fs::read_to_string(path).map_err(|e| e.to_string()));
+        let label = path.display().to_string();
+        let text = text.as_ref().map_err(|e| point(ScenarioError { path: label.clone(), message: format!("cannot read: {e}") }))?;
+        Scenario::from_text(&label, path.parent().unwrap_or(Path::new(".")), text, &ov).map_err(point)
     }
 
     /// Load the points `indices` in parallel; the error is the first failing point in that order.
