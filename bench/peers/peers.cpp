@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -76,7 +77,16 @@ struct Tokens {
   }
 };
 
-std::vector<Robot> read_input(const char *path) {
+// The whole-run row (run_10s): `steps` RK4 steps of `step` s from rest at `q0` (brace's scenario's
+// initial pose); steps = 0: no such row for this robot. Kept out of peers.hpp's Robot so that the
+// Pinocchio translation units do not rebuild for it.
+struct Run10s {
+  int steps = 0;
+  double step = 0.0;
+  VectorXd q0;
+};
+
+std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs) {
   std::ifstream f(path);
   if (!f) fail(std::string("cannot read ") + path);
   std::stringstream ss;
@@ -85,7 +95,9 @@ std::vector<Robot> read_input(const char *path) {
   t.expect("robots");
   int count = (int)t.number();
   std::vector<Robot> robots(count);
-  for (auto &r : robots) {
+  runs.assign(count, Run10s{});
+  for (int ri = 0; ri < count; ++ri) {
+    Robot &r = robots[ri];
     t.expect("robot");
     r.name = t.word();
     t.expect("urdf");
@@ -116,6 +128,10 @@ std::vector<Robot> read_input(const char *path) {
     }
     t.expect("mujoco");
     r.mujoco = t.number() != 0.0;
+    t.expect("run10s");
+    runs[ri].steps = (int)t.number();
+    runs[ri].step = t.number();
+    if (runs[ri].steps > 0) runs[ri].q0 = t.vector(r.nv);
     t.expect("states");
     int ns = (int)t.number();
     r.states.resize(ns);
@@ -150,6 +166,27 @@ double time_op(int batches, int calls, int count, F &&f) {
     }
     auto t1 = std::chrono::steady_clock::now();
     per_call.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / calls);
+  }
+  std::sort(per_call.begin(), per_call.end());
+  size_t m = per_call.size();
+  return m % 2 ? per_call[m / 2] : 0.5 * (per_call[m / 2 - 1] + per_call[m / 2]);
+}
+
+// The same with the thread's CPU time (the whole-run row: a batch of milliseconds is preempted on a
+// loaded machine whatever the median; brace's side times its run the same way).
+template <class F>
+double time_op_cpu(int batches, int calls, F &&f) {
+  auto cpu_ns = [] {
+    timespec t;
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) fail("clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    return t.tv_sec * 1e9 + t.tv_nsec;
+  };
+  for (int c = 0; c < 5 * calls; ++c) f(opaque(0));
+  std::vector<double> per_call;
+  for (int b = 0; b < batches; ++b) {
+    double t0 = cpu_ns();
+    for (int c = 0; c < calls; ++c) f(opaque(0));
+    per_call.push_back((cpu_ns() - t0) / calls);
   }
   std::sort(per_call.begin(), per_call.end());
   size_t m = per_call.size();
@@ -238,11 +275,21 @@ struct MuJoCo {
     set(s, tau);
     mj_step(m, d);
   }
+  // The whole run: reset, q = q0 at rest with qfrc_applied = tau held, `steps` RK4 steps of `h`.
+  void rollout(const VectorXd &q0, const VectorXd &tau, int steps, double h) {
+    mj_resetData(m, d);
+    m->opt.timestep = h;
+    for (int i = 0; i < r.nv; ++i) {
+      d->qpos[i] = q0[i];
+      d->qfrc_applied[i] = tau[i];
+    }
+    for (int k = 0; k < steps; ++k) mj_step(m, d);
+  }
 };
 
 // ---- per robot -------------------------------------------------------------------------------
 
-void run_robot(Robot &r, int batches, int calls, Json &out) {
+void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
   Pinocchio p(r);  // from here on r's vectors are in Pinocchio's joint order
   const int n = r.nv, count = (int)r.states.size();
   const std::vector<int> &perm = r.perm;
@@ -309,6 +356,30 @@ void run_robot(Robot &r, int batches, int calls, Json &out) {
   }
   out.raw("],\"frame_bias_cat_vs_fk\":");
   out.num(bias_diff);
+  // The whole run's torque: MuJoCo's gravity torque at q0 at rest, held for the run (MuJoCo has
+  // no motors and no controller here; its cost does not depend on the torque's value).
+  VectorXd run_tau;
+  if (mjp && run.steps > 0) {
+    MuJoCo &mj = *mjp;
+    if (run.q0.size() != n) fail(r.name + ": run10s q0 has the wrong size");
+    State s0;
+    s0.q = run.q0;
+    s0.v = VectorXd::Zero(n);
+    mj.forward(s0, VectorXd::Zero(n));
+    run_tau = Eigen::Map<VectorXd>(mj.d->qfrc_bias, n);
+    mj.rollout(run.q0, run_tau, run.steps, run.step);
+    if (mj.d->nefc != 0) fail(r.name + ": MuJoCo has active constraints in the whole run");
+    out.raw(",\"run_10s\":{\"steps\":");
+    out.num(run.steps);
+    out.raw(",\"time\":");
+    out.num(mj.d->time);
+    out.raw(",\"tau\":");
+    out.vec(run_tau, perm);
+    out.raw(",\"q_end\":");
+    out.vec(Eigen::Map<VectorXd>(mj.d->qpos, n), perm);
+    out.raw("}");
+    mj.m->opt.timestep = r.rk4_step;
+  }
 
   if (batches == 0) {
     out.raw("}");
@@ -352,7 +423,7 @@ void run_robot(Robot &r, int batches, int calls, Json &out) {
     escape(p.constrained_literal(*s).data());
     escape(p.data.lambda_c.data());
   }));
-  double t_fwd = 0, t_step = 0;
+  double t_fwd = 0, t_step = 0, t_run = 0;
   if (mjp) {
     MuJoCo &mj = *mjp;
     t_fwd = report("mujoco", "forward", time_op(batches, calls, count, [&](int k) {
@@ -368,6 +439,17 @@ void run_robot(Robot &r, int batches, int calls, Json &out) {
       escape(mj.d->qpos);
       escape(mj.d->qvel);
     }));
+    if (run.steps > 0) {
+      // One call is the whole run (~1000 steps): CALLS / 200 runs a batch, at least one.
+      t_run = report("mujoco", "run_10s", time_op_cpu(batches, std::max(1, calls / 200), [&](int) {
+        const VectorXd *q0 = &run.q0;
+        escape(q0);
+        mj.rollout(*q0, run_tau, run.steps, run.step);
+        escape(mj.d->qpos);
+        escape(mj.d->qvel);
+      }));
+      mj.m->opt.timestep = r.rk4_step;
+    }
   }
   out.raw(",\"timings\":{\"pinocchio\":{\"rnea\":");
   out.num(t_rnea);
@@ -383,6 +465,10 @@ void run_robot(Robot &r, int batches, int calls, Json &out) {
     out.num(t_fwd);
     out.raw(",\"step_rk4\":");
     out.num(t_step);
+    if (run.steps > 0) {
+      out.raw(",\"run_10s\":");
+      out.num(t_run);
+    }
     out.raw("}");
   }
   out.raw("},\"extra_timings\":{\"constrained with an explicit forwardKinematics(q, v, 0) for the bias\":");
@@ -394,7 +480,8 @@ void run_robot(Robot &r, int batches, int calls, Json &out) {
 
 int main(int argc, char **argv) {
   if (argc != 5) fail("usage: peers INPUT.txt OUTPUT.json BATCHES CALLS");
-  std::vector<Robot> robots = read_input(argv[1]);
+  std::vector<Run10s> runs;
+  std::vector<Robot> robots = read_input(argv[1], runs);
   const int batches = std::atoi(argv[3]), calls = std::atoi(argv[4]);
   if (batches < 0 || calls < 1) fail("BATCHES must be >= 0 (0: the numbers of the check only), CALLS positive");
   if (mj_version() != mjVERSION_HEADER) fail("libmujoco.so and mujoco.h versions differ");
@@ -407,7 +494,7 @@ int main(int argc, char **argv) {
   for (size_t i = 0; i < robots.size(); ++i) {
     if (i) out.raw(",");
     out.raw("\"" + robots[i].name + "\":");
-    run_robot(robots[i], batches, calls, out);
+    run_robot(robots[i], runs[i], batches, calls, out);
   }
   out.raw("}}\n");
   std::ofstream f(argv[2]);

@@ -32,6 +32,9 @@ ROBOTS = {
     "paper-4link": {
         "urdf": "scenarios/robots/paper-4link.urdf",
         "contact": {"link": "link2", "point": [0.5, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "plane_point": [0.0, 0.0, 0.0]},
+        # The whole-run row: brace's 10 s Sec 4.1 braced run at RK4 10 ms (brace::study::run:
+        # controller, IK, recorder, metrics) against MuJoCo's 1000 RK4 mj_step of 10 ms.
+        "run_10s": {"scenario": "scenarios/paper/sec4.1-braced.toml"},
     },
     # The 7-DoF arm, the hand point of link 7 on the plane z = const through its current position.
     "arm7": {
@@ -146,6 +149,8 @@ def cmd_peer_input(args):
             f"joints {' '.join(b['joints'])}",
             f"locked {len(b['locked'])} " + " ".join(f"{j} {float(v)!r}" for j, v in b["locked"]),
             f"mujoco {1 if spec.get('mujoco', True) else 0}",
+            # The whole run (run_10s): steps, step (s) and the initial pose of brace's scenario; 0 steps: none.
+            (f"run10s {b['run_10s']['steps']} {b['run_10s']['step']!r} {fmt(b['run_10s']['q0'])}" if "run_10s" in b else "run10s 0 0.0"),
             f"states {len(spec['states'])}",
         ]
         for s, r in zip(spec["states"], b["states"]):
@@ -247,6 +252,7 @@ OPS = [  # (op, peer, brace's timing)
     ("constrained", "pinocchio", "constrained"),
     ("forward", "mujoco", "constrained"),
     ("step_rk4", "mujoco", "step_rk4"),
+    ("run_10s", "mujoco", "run_10s"),
 ]
 
 
@@ -260,7 +266,7 @@ def cmd_report(args):
     rows, rounds = [], []
     for name in ROBOTS:
         for op, peer, brace_op in OPS:
-            if peer not in peerss[0]["robots"][name]["timings"]:
+            if op not in peerss[0]["robots"][name]["timings"].get(peer, {}):
                 continue
             b = [br["robots"][name]["timings"][brace_op] for br in braces]
             p = [pr["robots"][name]["timings"][peer][op] for pr in peerss]

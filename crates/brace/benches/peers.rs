@@ -192,8 +192,13 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
 
     // ---- timings (none with --batches 0: the numbers of the check only) ----
     let mut timings = serde_json::Map::new();
+    let whole_run = spec.get("run_10s").map(|r| WholeRun::load(root, name, r));
     if batches == 0 {
-        return robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
+        let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
+        if let Some(run) = &whole_run {
+            out["run_10s"] = run.json.clone();
+        }
+        return out;
     }
     // The shared part of every timed call: the robot, its states and contacts, the solver options.
     let bench = Bench { model: &model, states: &states, contacts: &contacts, modes: &modes, opts: &opts, batches, calls };
@@ -208,9 +213,92 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     }
 
     let mut out = robot_json(&model, &urdf, &opts, link, body, &point, &normal, records, timings);
+    if let Some(run) = &whole_run {
+        out["run_10s"] = run.json.clone();
+        out["timings"]["run_10s"] = json!(time_whole_run(name, run, batches, calls));
+    }
     out["planar"] = json!(data.is_planar());
     out["spatial_path_timings"] = Value::Object(spatial_timings);
     out
+}
+
+/// The whole-run row (`run_10s`): a scenario's 10 s run at RK4 10 ms, everything
+/// `brace::study::run` does (controller and IK, simulation, recorder, metrics).
+struct WholeRun {
+    scenario: brace::study::scenario::Scenario,
+    /// What the peers need (steps, step, q0) and the run's figures.
+    json: Value,
+}
+
+impl WholeRun {
+    fn load(root: &Path, name: &str, spec: &Value) -> WholeRun {
+        let path = root.join(spec["scenario"].as_str().expect("run_10s.scenario"));
+        let rk4 = [("integrator".to_string(), format!("{{ method = \"rk4\", step = {RK4_STEP:?} }}"))];
+        let scenario = brace::study::scenario::Scenario::load(&path, &rk4).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let out = brace::study::run(&scenario).unwrap_or_else(|e| panic!("{name}: {}: {e}", path.display()));
+        let s = &out.summary;
+        let steps = (scenario.file.duration / RK4_STEP).round() as usize;
+        assert_eq!(s.integrator.steps, steps, "{name}: the whole run took {} RK4 steps, expected {steps}", s.integrator.steps);
+        let json = json!({
+            "scenario": path.display().to_string(),
+            "duration": scenario.file.duration,
+            "step": RK4_STEP,
+            "steps": steps,
+            "evaluations": s.integrator.evaluations,
+            "q0": to_json(&scenario.q0),
+            "tracking_rms": s.tracking.rms(),
+            "energy_electrical_sum": s.energy.electrical_sum,
+            "energy_balance_residual": s.energy.balance_residual,
+        });
+        WholeRun { scenario, json }
+    }
+}
+
+/// The calling thread's CPU time (ns): `clock_gettime(CLOCK_THREAD_CPUTIME_ID)` (Linux).
+fn thread_cpu_ns() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec (two longs on x86_64 Linux) into `t`.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    t.tv_sec as f64 * 1e9 + t.tv_nsec as f64
+}
+
+/// The whole run timed: one call is a whole run (about 1000 RK4 steps, milliseconds), so a batch
+/// has `calls / 200` of them (at least one), and the clock is the thread's CPU time: a batch that
+/// long is preempted on a loaded machine whatever the median, and the wall clock would count the
+/// other processes' time (peers.cpp times MuJoCo's run the same way).
+fn time_whole_run(name: &str, run: &WholeRun, batches: usize, calls: usize) -> f64 {
+    let calls = (calls / 200).max(1);
+    let f = || {
+        let out = brace::study::run(black_box(&run.scenario)).expect("the whole run");
+        black_box(&out.summary);
+    };
+    for _ in 0..5 * calls {
+        f();
+    }
+    let mut per_call: Vec<f64> = (0..batches)
+        .map(|_| {
+            let t0 = thread_cpu_ns();
+            for _ in 0..calls {
+                f();
+            }
+            (thread_cpu_ns() - t0) / calls as f64
+        })
+        .collect();
+    per_call.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let m = per_call.len();
+    let ns = if m % 2 == 1 { per_call[m / 2] } else { 0.5 * (per_call[m / 2 - 1] + per_call[m / 2]) };
+    eprintln!("brace {name:>12} {:<12} {ns:9.1} ns", "run_10s");
+    ns
 }
 
 /// What the timed calls share.

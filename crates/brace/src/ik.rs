@@ -1263,6 +1263,52 @@ mod tests {
         assert!(dls.desired_from_kinematics(&model, &kin, &path.sample(0.0), &mut b).is_none());
     }
 
+    #[test]
+    fn reach_nominal_is_the_reach_desired_nominal_reports_bit_for_bit() {
+        let model = robot("paper-4link.toml");
+        let mut data = Data::new(&model);
+        let mut rng = Rng(29);
+        let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
+        let (mut outer, mut inside) = (0, 0);
+        for band in [0.0, 0.01, 0.2] {
+            let mut fast = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(band);
+            let mut full = fast.clone();
+            let elbow = {
+                forward_kinematics(&model, &mut data, &DVector::from_row_slice(&PAPER_Q));
+                data.o_pos[2]
+            };
+            for k in 0..400 {
+                // Targets around the free pair's base (the elbow): in reach, beyond it, near the base.
+                let r = if k % 4 == 0 { rng.range(0.0, 0.05) } else { rng.range(0.0, 1.6) };
+                let phi = rng.range(-3.2, 3.2);
+                let pos = Vec3::new(elbow.x + r * phi.cos(), elbow.y + r * phi.sin(), 0.0);
+                let vel = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+                let target = PathPoint { pos, vel, acc: Vec3::zeros() };
+                let (clamped, shortfall) = fast.reach_nominal(&model, &mut data, &target, &mut a).unwrap();
+                full.desired_nominal(&model, &mut data, &target, &mut b).unwrap();
+                assert_eq!((clamped, shortfall.to_bits()), (b.clamped, b.shortfall.to_bits()), "band {band}, target {pos:?}");
+                if clamped {
+                    outer += 1;
+                } else {
+                    inside += 1;
+                }
+            }
+            // A target that is not finite is refused by both.
+            let bad = PathPoint { pos: Vec3::new(f64::NAN, 0.0, 0.0), vel: Vec3::zeros(), acc: Vec3::zeros() };
+            assert!(fast.reach_nominal(&model, &mut data, &bad, &mut a).is_err() && full.desired_nominal(&model, &mut data, &bad, &mut b).is_err());
+        }
+        assert!(outer > 100 && inside > 100, "{outer} targets out of reach, {inside} in reach");
+        // Damped least squares: the solve's own answer.
+        let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
+        let mut dls2 = dls.clone();
+        for t in [Vec3::new(0.9, 0.4, 0.0), Vec3::new(3.0, 0.4, 0.0)] {
+            let target = PathPoint::at_rest(t);
+            let got = dls.reach_nominal(&model, &mut data, &target, &mut a).unwrap();
+            dls2.desired_nominal(&model, &mut data, &target, &mut b).unwrap();
+            assert_eq!((got.0, got.1.to_bits()), (b.clamped, b.shortfall.to_bits()));
+        }
+    }
+
     /// The solution, `(cos phi1, sin phi1)` and the rates of [`two_link_core`], with `phi1`.
     fn two_link_solution(base: Vec3, base_vel: Vec3, l1: f64, l2: f64, target: Vec3, target_vel: Vec3, elbow_sign: f64) -> (IkSolution, [f64; 2], [f64; 2]) {
         let t = two_link_core(base, base_vel, l1, l2, target, target_vel, elbow_sign);

@@ -252,6 +252,11 @@ impl Scenario {
     /// [`Scenario::load`] on the text of a scenario file; `label` names it in errors and relative
     /// paths are taken from `dir`.
     pub fn from_text(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        Scenario::from_text_with(label, dir, text, overrides, None)
+    }
+
+    /// [`Scenario::from_text`] taking the robot from `robots` (read once for many scenarios).
+    pub fn from_text_with(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)], robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
         let err = |m: String| ScenarioError { path: label.to_string(), message: m };
         let mut value: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
@@ -261,11 +266,16 @@ impl Scenario {
         }
         inline_waypoints_csv(&mut value, dir).map_err(err)?;
         let file: ScenarioFile = value.clone().try_into().map_err(|e: toml::de::Error| err(crate::fields::explain(&value, &e, parse_file)))?;
-        Scenario::resolve(label, dir, file)
+        Scenario::resolve_with(label, dir, file, robots)
     }
 
     /// Check and resolve a parsed file; relative paths are taken from `dir`.
     pub fn resolve(label: &str, dir: &FsPath, file: ScenarioFile) -> Result<Scenario, ScenarioError> {
+        Scenario::resolve_with(label, dir, file, None)
+    }
+
+    /// [`Scenario::resolve`] taking the robot from `robots` (read once for many scenarios).
+    pub fn resolve_with(label: &str, dir: &FsPath, file: ScenarioFile, robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
         let err = |m: String| ScenarioError { path: label.to_string(), message: m };
         if let Some(name) = &file.name {
             check_name(name).map_err(err)?;
@@ -289,7 +299,11 @@ impl Scenario {
             return Err(err(format!("controller.type = \"{}\" is unknown: use \"pd-voltage\"", file.controller.kind)));
         }
         let robot_path = dir.join(&file.robot);
-        let model = crate::model::load_robot(&robot_path).map_err(|e| err(format!("robot: {e}")))?;
+        let model = match robots {
+            Some(r) => r.get(&robot_path),
+            None => crate::model::load_robot(&robot_path).map_err(|e| e.to_string()),
+        }
+        .map_err(|e| err(format!("robot: {e}")))?;
         let locked: Vec<(String, f64)> = file.locked.iter().map(|(k, v)| (k.clone(), v.0)).collect();
         let model = model.lock(&robot_path.display().to_string(), &locked).map_err(|e| match e {
             crate::model::ModelError::Invalid { field, reason, .. } => err(format!("{field} {reason}")),
@@ -437,6 +451,19 @@ impl Scenario {
     pub fn controller(&self) -> crate::control::PdVoltage {
         let f = &self.file;
         crate::control::PdVoltage::new(&self.model, self.kp.clone(), self.kd.clone(), f.controller.reading, f.path.clone(), self.ik.clone())
+    }
+}
+
+/// Robot files read once for many scenarios (the points of a sweep): path -> the model read, or
+/// the reading's error. The first scenario to name a file reads it; the others get a copy.
+#[derive(Debug, Default)]
+pub struct Robots(std::sync::Mutex<std::collections::HashMap<PathBuf, Result<Model, String>>>);
+
+impl Robots {
+    /// The model of the robot file `path`, as `crate::model::load_robot` reads it.
+    pub fn get(&self, path: &FsPath) -> Result<Model, String> {
+        let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        map.entry(path.to_path_buf()).or_insert_with(|| crate::model::load_robot(path).map_err(|e| e.to_string())).clone()
     }
 }
 

@@ -9,7 +9,7 @@
 //! and every shard samples every part of the grid, so their costs balance too.
 
 use super::run::{run, Summary};
-use super::scenario::{Scenario, ScenarioError};
+use super::scenario::{Robots, Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -220,6 +220,8 @@ pub struct Plan {
     /// The scenario file's text, read by the first [`Plan::load`] (or its read error): the points
     /// of a sweep are made from one reading of the file.
     text: std::sync::OnceLock<Result<String, String>>,
+    /// The robot files the points name, read once.
+    robots: std::sync::Arc<Robots>,
 }
 
 impl PartialEq for Plan {
@@ -244,7 +246,7 @@ impl Plan {
         let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())).ok_or_else(|| {
             SweepError::Spec(format!("the product of the axes' lengths ({}) overflows the point count", axes.iter().map(|a| a.values.len().to_string()).collect::<Vec<_>>().join(" x ")))
         })?;
-        Ok(Plan { scenario: scenario.into(), base, axes, total, text: Default::default() })
+        Ok(Plan { scenario: scenario.into(), base, axes, total, text: Default::default(), robots: Default::default() })
     }
 
     /// Number of points.
@@ -270,11 +272,11 @@ impl Plan {
         ov.extend(params.iter().cloned());
         let path = &self.scenario;
         let point = |source| SweepError::Point { index, at: label(&params), source };
-        // As Scenario::load, the file read once for every point.
+        // As Scenario::load, the scenario file and the robot file read once for every point.
         let text = self.text.get_or_init(|| std::fs::read_to_string(path).map_err(|e| e.to_string()));
         let label = path.display().to_string();
         let text = text.as_ref().map_err(|e| point(ScenarioError { path: label.clone(), message: format!("cannot read: {e}") }))?;
-        Scenario::from_text(&label, path.parent().unwrap_or(Path::new(".")), text, &ov).map_err(point)
+        Scenario::from_text_with(&label, path.parent().unwrap_or(Path::new(".")), text, &ov, Some(&self.robots)).map_err(point)
     }
 
     /// Load the points `indices` in parallel; the error is the first failing point in that order.
