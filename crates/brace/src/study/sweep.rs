@@ -866,6 +866,48 @@ mod tests {
     }
 
     #[test]
+    fn a_plans_points_are_the_scenarios_load_gives_from_one_reading_of_the_files() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/sec4.3-middle-r0.25.toml");
+        let base = vec![("duration".to_string(), "0.3".to_string())];
+        let plan = Plan::new(&file, base.clone(), vec![parse_axis("brace.x=0.5..0.85:4").unwrap()]).unwrap();
+        for i in 0..plan.total() {
+            let mut ov = base.clone();
+            ov.extend(plan.params(i));
+            let (a, b) = (plan.load(i).unwrap(), Scenario::load(&file, &ov).unwrap());
+            // Every field, the model and the IK's state included, and the reach figures' bits.
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "point {i}");
+            assert_eq!((a.reach_shortfall.to_bits(), a.reach_fraction.to_bits()), (b.reach_shortfall.to_bits(), b.reach_fraction.to_bits()));
+            let (ra, rb) = (run_one(&a, i, plan.params(i), 1).unwrap(), run_one(&b, i, plan.params(i), 1).unwrap());
+            let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&ra), bits(&rb), "point {i}");
+        }
+        assert_eq!(plan.robots.0.lock().unwrap().len(), 1, "one robot file read for every point");
+        // A path beyond reach is refused through the plan as through Scenario::load.
+        let far = Plan::new(&file, vec![("path.radius".into(), "0.6".into())], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
+        for i in 0..far.total() {
+            let mut ov = far.base.clone();
+            ov.extend(far.params(i));
+            let (SweepError::Point { source, .. }, Err(e)) = (far.load(i).unwrap_err(), Scenario::load(&file, &ov)) else { panic!("point {i} loads") };
+            assert_eq!(source, e);
+            assert!(e.message.contains("beyond the hand's reach"), "{e}");
+        }
+        // A missing robot file: the same error, every time (the failure is kept, not retried).
+        let dir = std::env::temp_dir().join(format!("brace-plan-robot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap().replace("../robots/paper-4link.toml", "no-such-robot.toml");
+        let missing = dir.join("s.toml");
+        std::fs::write(&missing, text).unwrap();
+        let plan = Plan::new(&missing, vec![], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
+        let want = Scenario::load(&missing, &[("brace.x".into(), "0.5".into())]).unwrap_err();
+        assert!(want.message.starts_with("robot: "), "{want}");
+        for i in [0, 1, 0] {
+            let SweepError::Point { source, .. } = plan.load(i).unwrap_err() else { panic!("loads") };
+            assert_eq!(source, want);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn the_row_log_keeps_complete_lines_and_ignores_a_torn_one() {
         let dir = std::env::temp_dir().join(format!("brace-store-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
