@@ -465,6 +465,15 @@ impl Robots {
         let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
         map.entry(path.to_path_buf()).or_insert_with(|| crate::model::load_robot(path).map_err(|e| e.to_string())).clone()
     }
+
+    /// How many robot files have been read.
+    pub fn len(&self) -> usize {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 fn parse_file(v: toml::Value) -> Result<(), toml::de::Error> {

@@ -881,7 +881,7 @@ mod tests {
             let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>();
             assert_eq!(bits(&ra), bits(&rb), "point {i}");
         }
-        assert_eq!(plan.robots.0.lock().unwrap().len(), 1, "one robot file read for every point");
+        assert_eq!(plan.robots.len(), 1, "one robot file read for every point");
         // A path beyond reach is refused through the plan as through Scenario::load.
         let far = Plan::new(&file, vec![("path.radius".into(), "0.6".into())], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
         for i in 0..far.total() {
