@@ -547,6 +547,20 @@ impl SubChainIk {
         Ok(())
     }
 
+    /// Whether `target` is out of reach of the free links at the nominal braced pose, and by how
+    /// much: the `(clamped, shortfall)` that [`SubChainIk::desired_nominal`] reports, bit for bit.
+    /// The planar solver's answer is [`reach`] from the base of the free pair, a constant once the
+    /// first call has found it, so the joints are not solved for (a reach check over a path's
+    /// samples costs the samples, not an IK each); the DLS solver solves.
+    pub fn reach_nominal(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(bool, f64), String> {
+        if let (Solver::Planar { l, .. }, Some(base)) = (&self.solver, self.nominal_base) {
+            self.check_output(model, target, out)?;
+            return Ok(reach(base.base, l[0], l[1], target.pos));
+        }
+        self.desired_nominal(model, data, target, out)?;
+        Ok((out.clamped, out.shortfall))
+    }
+
     /// Paper Eq (34), `measured` reading, from kinematics already computed at the current state
     /// (`kin` after [`update_kinematics`] at `(q, q-dot)`; the pose of the braced bodies does not
     /// depend on the free joints, so the simulator's own kinematics serve). `None` when the
@@ -1310,6 +1324,52 @@ mod tests {
         // Damped least squares needs its own kinematics.
         let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
         assert!(dls.desired_from_kinematics(&model, &kin, &path.sample(0.0), &mut b).is_none());
+    }
+
+    #[test]
+    fn reach_nominal_is_the_reach_desired_nominal_reports_bit_for_bit() {
+        let model = robot("paper-4link.toml");
+        let mut data = Data::new(&model);
+        let mut rng = Rng(29);
+        let (mut a, mut b) = (DesiredJoints::new(4), DesiredJoints::new(4));
+        let (mut outer, mut inside) = (0, 0);
+        for band in [0.0, 0.01, 0.2] {
+            let mut fast = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_soft_band(band);
+            let mut full = fast.clone();
+            let elbow = {
+                forward_kinematics(&model, &mut data, &DVector::from_row_slice(&PAPER_Q));
+                data.o_pos[2]
+            };
+            for k in 0..400 {
+                // Targets around the free pair's base (the elbow): in reach, beyond it, near the base.
+                let r = if k % 4 == 0 { rng.range(0.0, 0.05) } else { rng.range(0.0, 1.6) };
+                let phi = rng.range(-3.2, 3.2);
+                let pos = Vec3::new(elbow.x + r * phi.cos(), elbow.y + r * phi.sin(), 0.0);
+                let vel = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0);
+                let target = PathPoint { pos, vel, acc: Vec3::zeros() };
+                let (clamped, shortfall) = fast.reach_nominal(&model, &mut data, &target, &mut a).unwrap();
+                full.desired_nominal(&model, &mut data, &target, &mut b).unwrap();
+                assert_eq!((clamped, shortfall.to_bits()), (b.clamped, b.shortfall.to_bits()), "band {band}, target {pos:?}");
+                if clamped {
+                    outer += 1;
+                } else {
+                    inside += 1;
+                }
+            }
+            // A target that is not finite is refused by both.
+            let bad = PathPoint { pos: Vec3::new(f64::NAN, 0.0, 0.0), vel: Vec3::zeros(), acc: Vec3::zeros() };
+            assert!(fast.reach_nominal(&model, &mut data, &bad, &mut a).is_err() && full.desired_nominal(&model, &mut data, &bad, &mut b).is_err());
+        }
+        assert!(outer > 100 && inside > 100, "{outer} targets out of reach, {inside} in reach");
+        // Damped least squares: the solve's own answer.
+        let mut dls = SubChainIk::from_point_names(&model, "elbow", "hand", &PAPER_Q).unwrap().with_dls(DlsOptions::default()).unwrap();
+        let mut dls2 = dls.clone();
+        for t in [Vec3::new(0.9, 0.4, 0.0), Vec3::new(3.0, 0.4, 0.0)] {
+            let target = PathPoint::at_rest(t);
+            let got = dls.reach_nominal(&model, &mut data, &target, &mut a).unwrap();
+            dls2.desired_nominal(&model, &mut data, &target, &mut b).unwrap();
+            assert_eq!((got.0, got.1.to_bits()), (b.clamped, b.shortfall.to_bits()));
+        }
     }
 
     /// The solution, `(cos phi1, sin phi1)` and the rates of [`two_link_core`], with `phi1`.

@@ -309,6 +309,11 @@ impl Scenario {
     /// [`Scenario::load`] on the text of a scenario file; `label` names it in errors and relative
     /// paths are taken from `dir`.
     pub fn from_text(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
+        Scenario::from_text_with(label, dir, text, overrides, None)
+    }
+
+    /// [`Scenario::from_text`] taking the robot from `robots` (read once for many scenarios).
+    pub fn from_text_with(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)], robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
         let err = |m: String| ScenarioError { path: label.to_string(), message: m };
         let mut value: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
@@ -318,11 +323,16 @@ impl Scenario {
         }
         inline_waypoints_csv(&mut value, dir).map_err(err)?;
         let file: ScenarioFile = value.clone().try_into().map_err(|e: toml::de::Error| err(crate::fields::explain(&value, &e, parse_file)))?;
-        Scenario::resolve(label, dir, file)
+        Scenario::resolve_with(label, dir, file, robots)
     }
 
     /// Check and resolve a parsed file; relative paths are taken from `dir`.
     pub fn resolve(label: &str, dir: &FsPath, file: ScenarioFile) -> Result<Scenario, ScenarioError> {
+        Scenario::resolve_with(label, dir, file, None)
+    }
+
+    /// [`Scenario::resolve`] taking the robot from `robots` (read once for many scenarios).
+    pub fn resolve_with(label: &str, dir: &FsPath, file: ScenarioFile, robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
         let err = |m: String| ScenarioError { path: label.to_string(), message: m };
         if let Some(name) = &file.name {
             check_name(name).map_err(err)?;
@@ -352,7 +362,11 @@ impl Scenario {
         {
             return Err(err(format!("robot_sidecar = {name:?}: {} is not a file (the path is relative to the scenario file)", p.display())));
         }
-        let model = crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()).map_err(|e| err(format!("robot: {e}")))?;
+        let model = match robots {
+            Some(r) => r.get(&robot_path, sidecar_path.as_deref()),
+            None => crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()).map_err(|e| e.to_string()),
+        }
+        .map_err(|e| err(format!("robot: {e}")))?;
         let locked: Vec<(String, f64)> = file.locked.iter().map(|(k, v)| (k.clone(), v.0)).collect();
         let mut model = model.lock(&robot_path.display().to_string(), &locked).map_err(|e| match e {
             crate::model::ModelError::Invalid { field, reason, .. } => err(format!("{field} {reason}")),
@@ -688,6 +702,33 @@ fn express_on_ancestor(model: &Model, p: &crate::model::Point, to: usize) -> Opt
     Some(x)
 }
 
+/// Robot files read once for many scenarios (the points of a sweep): path -> the model read, or
+/// the reading's error. The first scenario to name a file reads it; the others get a copy.
+#[derive(Debug, Default)]
+pub struct Robots(std::sync::Mutex<RobotMap>);
+
+type RobotMap = std::collections::HashMap<(PathBuf, Option<PathBuf>), Result<Model, String>>;
+
+impl Robots {
+    /// The model of the robot file `path` (with a URDF's `sidecar`, if given), as
+    /// `crate::model::load_robot_with_sidecar` reads it.
+    pub fn get(&self, path: &FsPath, sidecar: Option<&FsPath>) -> Result<Model, String> {
+        let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        map.entry((path.to_path_buf(), sidecar.map(FsPath::to_path_buf)))
+            .or_insert_with(|| crate::model::load_robot_with_sidecar(path, sidecar).map_err(|e| e.to_string()))
+            .clone()
+    }
+
+    /// How many robot files have been read.
+    pub fn len(&self) -> usize {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 fn parse_file(v: toml::Value) -> Result<(), toml::de::Error> {
     v.try_into::<ScenarioFile>().map(|_| ())
 }
@@ -806,15 +847,16 @@ fn check_bounds(file: &ScenarioFile) -> Result<(), String> {
 }
 
 /// Largest IK shortfall over the path at the nominal braced pose, and the fraction of samples
-/// out of reach.
+/// out of reach. [`SubChainIk::reach_nominal`]: on a planar free pair a sample costs the path's
+/// point and a distance, not an IK solve (the same figures, bit for bit).
 fn reach_check(model: &Model, data: &mut Data, mut ik: SubChainIk, path: &Path, duration: f64) -> (f64, f64) {
     let mut out = crate::ik::DesiredJoints::new(model.nv());
     let samples = 2000;
     let (mut worst, mut count) = (0.0f64, 0usize);
     for k in 0..=samples {
         let t = duration * k as f64 / samples as f64;
-        if ik.desired_nominal(model, data, &path.sample(t), &mut out).is_ok() && out.clamped {
-            worst = worst.max(out.shortfall);
+        if let Ok((true, shortfall)) = ik.reach_nominal(model, data, &path.sample(t), &mut out) {
+            worst = worst.max(shortfall);
             count += 1;
         }
     }

@@ -9,7 +9,7 @@
 //! and every shard samples every part of the grid, so their costs balance too.
 
 use super::run::{run, Summary};
-use super::scenario::{Scenario, ScenarioError};
+use super::scenario::{Robots, Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -210,13 +210,24 @@ pub const CHECK_ALL_UP_TO: usize = 20_000;
 /// A sweep without its points spelled out: the scenario, the fixed overrides and the axes.
 /// Points are made on demand from their index ([`Plan::params`]), so a sweep of 10^6 points
 /// costs nothing before it runs.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Plan {
     pub scenario: PathBuf,
     /// Overrides applied to every point before the point's own.
     pub base: Vec<(String, String)>,
     pub axes: Vec<Axis>,
     total: usize,
+    /// The scenario file's text, read by the first [`Plan::load`] (or its read error): the points
+    /// of a sweep are made from one reading of the file.
+    text: std::sync::OnceLock<Result<String, String>>,
+    /// The robot files the points name, read once.
+    robots: std::sync::Arc<Robots>,
+}
+
+impl PartialEq for Plan {
+    fn eq(&self, o: &Plan) -> bool {
+        (&self.scenario, &self.base, &self.axes, self.total) == (&o.scenario, &o.base, &o.axes, o.total)
+    }
 }
 
 impl Plan {
@@ -235,7 +246,7 @@ impl Plan {
         let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())).ok_or_else(|| {
             SweepError::Spec(format!("the product of the axes' lengths ({}) overflows the point count", axes.iter().map(|a| a.values.len().to_string()).collect::<Vec<_>>().join(" x ")))
         })?;
-        Ok(Plan { scenario: scenario.into(), base, axes, total })
+        Ok(Plan { scenario: scenario.into(), base, axes, total, text: Default::default(), robots: Default::default() })
     }
 
     /// Number of points.
@@ -259,7 +270,13 @@ impl Plan {
         let params = self.params(index);
         let mut ov = self.base.clone();
         ov.extend(params.iter().cloned());
-        Scenario::load(&self.scenario, &ov).map_err(|source| SweepError::Point { index, at: label(&params), source })
+        let path = &self.scenario;
+        let point = |source| SweepError::Point { index, at: label(&params), source };
+        // As Scenario::load, the scenario file and the robot file read once for every point.
+        let text = self.text.get_or_init(|| std::fs::read_to_string(path).map_err(|e| e.to_string()));
+        let label = path.display().to_string();
+        let text = text.as_ref().map_err(|e| point(ScenarioError { path: label.clone(), message: format!("cannot read: {e}") }))?;
+        Scenario::from_text_with(&label, path.parent().unwrap_or(Path::new(".")), text, &ov, Some(&self.robots)).map_err(point)
     }
 
     /// Load the points `indices` in parallel; the error is the first failing point in that order.
@@ -850,6 +867,48 @@ mod tests {
             let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), if m.1.is_nan() { u64::MAX } else { m.1.to_bits() })).collect::<Vec<_>>();
             proptest::prop_assert_eq!(bits(&back), bits(&row));
         }
+    }
+
+    #[test]
+    fn a_plans_points_are_the_scenarios_load_gives_from_one_reading_of_the_files() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/sec4.3-middle-r0.25.toml");
+        let base = vec![("duration".to_string(), "0.3".to_string())];
+        let plan = Plan::new(&file, base.clone(), vec![parse_axis("brace.x=0.5..0.85:4").unwrap()]).unwrap();
+        for i in 0..plan.total() {
+            let mut ov = base.clone();
+            ov.extend(plan.params(i));
+            let (a, b) = (plan.load(i).unwrap(), Scenario::load(&file, &ov).unwrap());
+            // Every field, the model and the IK's state included, and the reach figures' bits.
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "point {i}");
+            assert_eq!((a.reach_shortfall.to_bits(), a.reach_fraction.to_bits()), (b.reach_shortfall.to_bits(), b.reach_fraction.to_bits()));
+            let (ra, rb) = (run_one(&a, i, plan.params(i), 1).unwrap(), run_one(&b, i, plan.params(i), 1).unwrap());
+            let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&ra), bits(&rb), "point {i}");
+        }
+        assert_eq!(plan.robots.len(), 1, "one robot file read for every point");
+        // A path beyond reach is refused through the plan as through Scenario::load.
+        let far = Plan::new(&file, vec![("path.radius".into(), "0.6".into())], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
+        for i in 0..far.total() {
+            let mut ov = far.base.clone();
+            ov.extend(far.params(i));
+            let (SweepError::Point { source, .. }, Err(e)) = (far.load(i).unwrap_err(), Scenario::load(&file, &ov)) else { panic!("point {i} loads") };
+            assert_eq!(source, e);
+            assert!(e.message.contains("beyond the hand's reach"), "{e}");
+        }
+        // A missing robot file: the same error, every time (the failure is kept, not retried).
+        let dir = std::env::temp_dir().join(format!("brace-plan-robot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap().replace("../robots/paper-4link.toml", "no-such-robot.toml");
+        let missing = dir.join("s.toml");
+        std::fs::write(&missing, text).unwrap();
+        let plan = Plan::new(&missing, vec![], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
+        let want = Scenario::load(&missing, &[("brace.x".into(), "0.5".into())]).unwrap_err();
+        assert!(want.message.starts_with("robot: "), "{want}");
+        for i in [0, 1, 0] {
+            let SweepError::Point { source, .. } = plan.load(i).unwrap_err() else { panic!("loads") };
+            assert_eq!(source, want);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
