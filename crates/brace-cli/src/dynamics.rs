@@ -58,11 +58,15 @@ pub fn run(a: Args) -> Result<()> {
         Some(cdyn)
     };
     if a.json {
-        let mut v = serde_json::to_value(&terms)?;
-        if let (Some(c), serde_json::Value::Object(m)) = (&contact, &mut v) {
-            m.insert("contact".into(), serde_json::to_value(c)?);
+        // The terms' keys in their documented order (a JSON value would sort them), then the contact.
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            #[serde(flatten)]
+            terms: &'a DynamicsTerms,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            contact: Option<&'a brace::terms::ContactDynamics>,
         }
-        return crate::print_stdout(&serde_json::to_string(&v)?);
+        return crate::print_stdout(&serde_json::to_string(&Out { terms: &terms, contact: contact.as_ref() })?);
     }
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:>12.6}")).collect::<Vec<_>>().join(" ");
     let mut text = format!("robot {} ({} joints: {})\nmass matrix M(q), links alone [kg m^2]:\n", model.name, model.nv(), terms.joints.join(", "));

@@ -2,14 +2,12 @@
 digit, a worker that dies mid-batch retried without changing the result, an interrupted sweep
 resumed without recomputing its finished batches, the grid of the optimiser on the cluster."""
 
-import _thread
 import importlib.util
 import json
 import math
 import os
 import subprocess
 import sys
-import threading
 import time
 
 # No usage report from Ray (this machine has no network but the package registries).
@@ -119,22 +117,10 @@ def test_an_interrupted_sweep_resumes_without_recomputing_finished_batches(clust
     ref = brace.sweep(s, axes)
     out = str(tmp_path / "sweep")
 
-    def interrupt_after_two_batches():
-        t0 = time.time()
-        while time.time() - t0 < 120:
-            try:
-                if len([n for n in os.listdir(os.path.join(out, "points")) if n.endswith(".jsonl")]) >= 2:
-                    break
-            except FileNotFoundError:
-                pass
-            time.sleep(0.01)
-        _thread.interrupt_main()
-
-    watcher = threading.Thread(target=interrupt_after_two_batches)
-    watcher.start()
+    # Ctrl-C once two batches are written (the sweep's own test hook: a signal sent from another
+    # thread raced the sweep's end and could land in pytest itself).
     with pytest.raises(KeyboardInterrupt):
-        bd.sweep(s, axes, batch=1, progress=False, out=out)
-    watcher.join()
+        bd.sweep(s, axes, batch=1, progress=False, out=out, _interrupt_after=2)
     before = rows_in(out)
     snapshot = {n: open(os.path.join(out, "points", n)).read() for n, _ in before}
     assert 2 <= len(before) < 12, f"interrupted after {len(before)} points"

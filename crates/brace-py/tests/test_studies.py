@@ -166,7 +166,7 @@ def test_the_gil_is_released_while_rust_works():
     ]
     for call in calls:
         # Long enough to watch, however fast the engine: simulate longer until the call takes
-        # at least 0.1 s.
+        # at least 0.5 s.
         duration = 60.0
         while True:
             s.set("duration", duration)
@@ -184,9 +184,10 @@ def test_the_gil_is_released_while_rust_works():
                 ticks.append(time.perf_counter())
                 time.sleep(0.001)
             t.join()
-            if span["end"] - span["start"] > 0.1 or duration > 4000.0:
+            # Half a second of Rust work: on a loaded machine a 1 ms sleep may take tens of ms.
+            if span["end"] - span["start"] > 0.5 or duration > 16000.0:
                 break
             duration *= 4.0
         inside = [x for x in ticks if span["start"] + 0.02 < x < span["end"] - 0.02]
-        assert span["end"] - span["start"] > 0.1
+        assert span["end"] - span["start"] > 0.5
         assert len(inside) > 10, f"{len(inside)} ticks while Rust worked for {span['end'] - span['start']:.3f} s"

@@ -152,6 +152,7 @@ def _run(
     out: Optional[str],
     num_cpus: Optional[int],
     crash_dir: Optional[str],
+    interrupt_after: Optional[int] = None,
 ) -> Tuple[List[str], Dict[str, Any]]:
     done: List[str] = []
     if out is not None:
@@ -205,6 +206,10 @@ def _run(
                 stats["computed"] += len(lines)
                 if bar is not None:
                     bar.update(len(lines))
+                if interrupt_after is not None and stats["computed"] >= interrupt_after:
+                    # Tests only: Ctrl-C at this point, deterministically (a signal from another
+                    # thread may land after the last batch, outside the sweep).
+                    raise KeyboardInterrupt
     except BaseException:
         for ref in waiting:
             r.cancel(ref, force=True)
@@ -226,6 +231,7 @@ def sweep(
     out: Optional[str] = None,
     num_cpus: Optional[int] = None,
     _crash_once: Optional[str] = None,
+    _interrupt_after: Optional[int] = None,
 ) -> SweepTable:
     """Run `scenario` over the Cartesian product of `axes` on a Ray cluster: the table of
     `brace.sweep(scenario, axes)`, to the last digit.
@@ -245,7 +251,7 @@ def sweep(
     # checked, again by its task: checking all here would load every point twice.
     total, checked = _brace._sweep_check(path, overrides, ax, False)
     t0 = time.perf_counter()
-    lines, stats = _run(path, overrides, ax, total, address, batch, retries, progress, out, num_cpus, _crash_once)
+    lines, stats = _run(path, overrides, ax, total, address, batch, retries, progress, out, num_cpus, _crash_once, _interrupt_after)
     stats["checked"] = checked
     stats["seconds"] = time.perf_counter() - t0
     return SweepTable(_brace._sweep_table(path, overrides, ax, lines), stats)
