@@ -1,5 +1,6 @@
 //! Studies: a scenario becomes a run and a summary.
 
+pub mod brace_at;
 pub mod optimize;
 pub mod run;
 pub mod scenario;

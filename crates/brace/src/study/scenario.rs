@@ -78,13 +78,22 @@ pub struct Initial {
     pub q: Vec<Num>,
 }
 
-/// "Brace the elbow at x on the table": the braced joints by planar two-link IK to the point
-/// `(x, surface height)`, the free joints so that the hand starts on the path.
+/// "Brace the elbow at x on the table" (planar arm): the braced joints by planar two-link IK to
+/// the point `(x, surface height)`; or "brace the point at (u, v) on the surface" (spatial arm,
+/// [`super::brace_at`]): the braced joints by Newton's method from `posture`. Either way the free
+/// joints are then set so that the hand starts on the path.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Brace {
-    #[serde(with = "crate::units::num_serde")]
-    pub x: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<Num>,
+    /// Coordinates on the contact's surface (m), axes as [`super::brace_at`] defines them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<[Num; 2]>,
+    /// `brace.at`'s rest posture and start (every joint; default zero): picks the branch of the
+    /// braced joints and is the free joints' rest posture.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posture: Option<Vec<Num>>,
     /// Sign of the braced pair's relative angle (the paper's poses: q2 < 0, the joint above).
     #[serde(default = "minus_one")]
     pub branch: f64,
@@ -386,8 +395,51 @@ impl Scenario {
         };
         // Initial pose.
         let (q0, ik) = match (&file.brace, &file.initial) {
-            (Some(_), Some(_)) => return Err(err("give either `brace.x` or `initial.q`, not both".into())),
+            (Some(_), Some(_)) => return Err(err("give either `brace.x` (or `brace.at`) or `initial.q`, not both".into())),
             (None, None) => return Err(err("missing the initial pose: give `initial.q` or `brace.x`".into())),
+            (Some(b), None) if b.at.is_some() || b.x.is_none() => {
+                let Some(at) = b.at else {
+                    return Err(err("[brace] needs `x` (a planar arm's elbow on the table) or `at = [u, v]` (a point on the surface)".into()));
+                };
+                if b.x.is_some() {
+                    return Err(err("give either `brace.x` or `brace.at`, not both".into()));
+                }
+                let uv = [at[0].0, at[1].0];
+                let field = format!("brace.at = [{}, {}]", show(uv[0]), show(uv[1]));
+                let posture: Vec<f64> = match &b.posture {
+                    Some(p) if p.len() != n => return Err(err(format!("brace.posture has {} values but the robot has {n} joints", p.len()))),
+                    Some(p) => p.iter().map(|x| x.0).collect(),
+                    None => vec![0.0; n],
+                };
+                if let Some(i) = posture.iter().position(|x| !x.is_finite()) {
+                    return Err(err(format!("brace.posture[{i}] is not finite")));
+                }
+                // The contact's own point when there is one (it may lie anywhere on the braced
+                // body), else the controller's braced point, on the contact's surface.
+                let (body, point, surface) = match (contacts.first(), &file.contact) {
+                    (Some(c), _) => (c.body, c.point, c.surface),
+                    (None, Some(spec)) => (braced.body, braced.position, spec.surface),
+                    (None, None) => return Err(err(format!("{field} needs a [contact] whose surface the coordinates are on"))),
+                };
+                if body != braced.body {
+                    return Err(err(format!(
+                        "{field}: the contact's point is on body {} but controller.braced_point `{}` on body {}: brace.at places the braced body's point",
+                        model.bodies[body].name, file.controller.braced_point, model.bodies[braced.body].name
+                    )));
+                }
+                let q = super::brace_at::place_braced(&model, &mut data, body, &point, &nalgebra::DVector::from_vec(posture), &surface, uv)
+                    .map_err(|m| err(format!("{field}: {m}")))?;
+                let mut ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, q.as_slice()).map_err(err)?;
+                let start = file.path.start();
+                let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(err)?;
+                if clamped && short > crate::ik::REACHED {
+                    return Err(err(format!(
+                        "{field}: the path's start {:?} is {short:.4e} m beyond the hand's reach with the point braced there: move brace.at or the path",
+                        [start.x, start.y, start.z]
+                    )));
+                }
+                (ik.q0().clone(), finish_ik(ik)?)
+            }
             (None, Some(init)) => {
                 if init.q.len() != n {
                     return Err(err(format!("initial.q has {} values but the robot has {n} joints", init.q.len())));
@@ -400,9 +452,10 @@ impl Scenario {
                 (nalgebra::DVector::from_vec(q0), finish_ik(ik)?)
             }
             (Some(b), None) => {
+                let x = b.x.map(|x| x.0).unwrap_or(f64::NAN);
                 let height_surface = contacts.first().map(|c| c.surface).or(file.contact.as_ref().map(|c| c.surface)).unwrap_or(table());
-                let q = brace_pose(&model, &mut data, braced.body, &braced.position, b, &height_surface)
-                    .map_err(|m| err(format!("brace.x = {}: {m}", b.x)))?;
+                let q = brace_pose(&model, &mut data, braced.body, &braced.position, b, x, &height_surface)
+                    .map_err(|m| err(format!("brace.x = {x}: {m}")))?;
                 let mut ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, q.as_slice())
                     .map_err(err)?
                     .with_elbow_sign(b.free_branch);
@@ -410,8 +463,7 @@ impl Scenario {
                 let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(err)?;
                 if clamped && short > file.reach_margin {
                     return Err(err(format!(
-                        "brace.x = {}: the path's start {:?} is {short:.4} m beyond the hand's reach from the braced point (reach_margin = {} m)",
-                        b.x,
+                        "brace.x = {x}: the path's start {:?} is {short:.4} m beyond the hand's reach from the braced point (reach_margin = {} m)",
                         [start.x, start.y],
                         file.reach_margin
                     )));
@@ -609,7 +661,7 @@ fn reach_check(model: &Model, data: &mut Data, mut ik: SubChainIk, path: &Path, 
 
 /// Joints of the braced pair so that the braced point sits at `(x, h)` on the surface, where `h`
 /// is the surface's height above x (a plane with a vertical normal) — planar two-link IK.
-fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Brace, surface: &Surface) -> Result<nalgebra::DVector<f64>, String> {
+fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Brace, x: f64, surface: &Surface) -> Result<nalgebra::DVector<f64>, String> {
     let n = model.nv();
     if body != 1 || !model.joints[..2].iter().all(|j| j.kind == JointKind::Revolute) {
         return Err("brace.x needs the braced point on the second body of a chain whose first two joints are revolute".into());
@@ -624,7 +676,7 @@ fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Bra
         }
         Surface::Sphere { .. } => return Err("brace.x needs a horizontal table (plane with normal +y)".into()),
     };
-    if !b.x.is_finite() {
+    if !x.is_finite() {
         return Err("is not finite".into());
     }
     let mut q = nalgebra::DVector::zeros(n);
@@ -641,12 +693,12 @@ fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Bra
     let (l1, l2) = (d1.xy().norm(), d2.xy().norm());
     let a0 = d1.y.atan2(d1.x);
     let b0 = d2.y.atan2(d2.x) - a0;
-    let target = Vec3::new(b.x, h, base.z);
+    let target = Vec3::new(x, h, base.z);
     let sol = two_link_planar(base, l1, l2, target, b.branch);
     if sol.clamped {
         return Err(format!(
             "the point ({}, {h}) is {:.4} m beyond the reach of the braced links ({:.3} m to {:.3} m from the base)",
-            b.x,
+            x,
             sol.shortfall,
             (l1 - l2).abs(),
             l1 + l2

@@ -1,0 +1,86 @@
+//! `brace.at = [u, v]`: a spatial arm's braced point placed at the coordinates `(u, v)` of a flat
+//! surface (issue 12, "a braced start found for you").
+//!
+//! The surface's frame: the origin is the plane's `point`, the normal `n` its unit `normal`, the
+//! in-plane axes `e_u` = world x projected onto the plane and normalised (world y when x is within
+//! 1e-6 of the normal) and `e_v = n x e_u`. For a table with normal +z that is `e_u = x`,
+//! `e_v = y`, so `(u, v)` are the table's x and y measured from `point`.
+//!
+//! The braced joints `0..=b` (the braced point's body `b`) solve `p(q) = o + u e_u + v e_v`, three
+//! equations, by the redundant IK of crate::redundant_ik with no damping: Newton's method on the
+//! KKT system of `min 1/2 |q_b - q_r|^2` subject to the point's position, from and near the rest
+//! posture `q_r` (`brace.posture`, or zero), with the URDF's joint limits as a barrier. Three
+//! braced joints (the UR5's pan, shoulder, elbow) have isolated solutions and the posture picks the
+//! branch; more braced joints leave a null space the posture settles.
+
+use crate::algorithms::{forward_kinematics, point_position};
+use crate::contact::Surface;
+use crate::model::{Data, Model};
+use crate::redundant_ik::{RedundantIk, RedundantOptions};
+use crate::spatial::Vec3;
+use nalgebra::DVector;
+
+/// A solution whose braced point misses the place by more than this (m) is refused.
+pub const AT_TOL: f64 = 1e-10;
+
+/// The frame `(o, e_u, e_v, n)` of a flat surface, as the module documentation defines it.
+pub fn surface_frame(surface: &Surface) -> Result<(Vec3, Vec3, Vec3, Vec3), String> {
+    let (o, n) = match *surface {
+        Surface::Plane { point, normal } => (Vec3::from(point), Vec3::from(normal).normalize()),
+        #[allow(unreachable_patterns)]
+        _ => return Err("needs a flat surface (a plane) to give coordinates on".into()),
+    };
+    Ok(in_plane_axes(o, n, None))
+}
+
+/// `e_u` along `axis` (projected onto the plane) when given, else along world x (or y).
+fn in_plane_axes(o: Vec3, n: Vec3, axis: Option<Vec3>) -> (Vec3, Vec3, Vec3, Vec3) {
+    let project = |a: Vec3| a - n * n.dot(&a);
+    let mut u = axis.map(project).unwrap_or_else(|| project(Vec3::x()));
+    if u.norm() < 1e-6 {
+        u = project(Vec3::y());
+    }
+    let u = u.normalize();
+    (o, u, n.cross(&u), n)
+}
+
+/// The point `(u, v)` of the surface, in world coordinates.
+pub fn surface_point(surface: &Surface, uv: [f64; 2]) -> Result<Vec3, String> {
+    let (o, eu, ev, _) = surface_frame(surface)?;
+    Ok(o + eu * uv[0] + ev * uv[1])
+}
+
+/// The coordinates `(u, v)` of a world point's projection onto the surface.
+pub fn surface_coordinates(surface: &Surface, r: &Vec3) -> Result<[f64; 2], String> {
+    let (o, eu, ev, _) = surface_frame(surface)?;
+    Ok([eu.dot(&(r - o)), ev.dot(&(r - o))])
+}
+
+/// The braced joints `0..=body` of `posture` (full vector; the other entries are copied) moved so
+/// that `point` of `body` sits at `(u, v)` on `surface`. The message says why when no pose does.
+pub fn place_braced(model: &Model, data: &mut Data, body: usize, point: &Vec3, posture: &DVector<f64>, surface: &Surface, uv: [f64; 2]) -> Result<DVector<f64>, String> {
+    if !(uv[0].is_finite() && uv[1].is_finite()) {
+        return Err("must be two finite numbers (m)".into());
+    }
+    let target = surface_point(surface, uv)?;
+    let opts = RedundantOptions { damping: 0.0, ..RedundantOptions::default() };
+    let mut ik = RedundantIk::new(model, 0..body + 1, body, *point, opts)?;
+    let mut q = posture.clone();
+    let sol = ik.solve(model, data, &mut q, posture, &target);
+    forward_kinematics(model, data, &q);
+    let miss = (point_position(data, body, point) - target).norm();
+    if !(miss <= AT_TOL) || !q.iter().all(|x| x.is_finite()) {
+        let why = if sol.limited {
+            "a braced joint would leave its limits"
+        } else if sol.sigma_min < 1e-6 {
+            "the braced links are stretched out or folded there (a singular pose)"
+        } else {
+            "it is beyond the reach of the braced links from this posture"
+        };
+        return Err(format!(
+            "the point {:?} on the surface cannot take the braced point: {why} (the closest pose misses it by {miss:.4e} m); choose a place within reach or another brace.posture",
+            [target.x, target.y, target.z]
+        ));
+    }
+    Ok(q)
+}
