@@ -6,6 +6,7 @@ mod optimize;
 mod paper;
 mod robot;
 mod run;
+mod study;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ enum Command {
     Run(run::Args),
     /// The paper study: every experiment, figures, tables and a report (index.html, report.md).
     Paper(paper::Args),
+    /// A spatial study (a study TOML): braced against unbraced, a map over brace.at, its optimum.
+    Study(study::Args),
     /// Run a scenario over the Cartesian product of parameter values, in parallel, resumable.
     Sweep(sweep::Args),
     /// Merge the shard folders of one sweep (`brace sweep --shard I/N`) into the whole sweep.
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
         Command::Robot(a) => robot::run(a),
         Command::Run(a) => run::run_cmd(a),
         Command::Paper(a) => paper::run(a),
+        Command::Study(a) => study::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
         Command::Optimize(a) => optimize::run(a),

@@ -4,6 +4,8 @@
 //! - [`paper`]: the paper's experiment matrix (Secs 4.1-4.3), its tables, the static-sag
 //!   equilibrium, the claims with their thresholds, the best bracing and the report writer
 //!   ([`paper::write`] is `brace paper`);
+//! - [`study`]: `brace study FILE`, a spatial arm braced against unbraced, a map over `brace.at`
+//!   and its optimum;
 //! - [`figures`]: the figures of one run (`brace run`);
 //! - [`files`]: a run's files, written atomically;
 //! - [`plot`]: line, x-y, multi-panel, bar and heat-map charts (PNG and SVG) and GIF animations.
@@ -15,5 +17,6 @@ pub mod figures;
 pub mod files;
 pub mod paper;
 pub mod plot;
+pub mod study;
 
 pub use error::{Context, Error, Result};
