@@ -17,7 +17,7 @@ use crate::algorithms::{
     rotor_kinetic_energy, update_kinematics, velocity_impulse, ConstrainedData, ConstrainedOptions, DynamicsError,
 };
 use crate::algorithms::constrained::SLIP_SPEED_MIN;
-use crate::contact::{Contact, ContactLaw, Mode};
+use crate::contact::{Contact, ContactLaw, ExternalWrench, Mode};
 use crate::control::Controller;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
@@ -31,6 +31,8 @@ pub struct Layout {
     pub n: usize,
     /// Number of contacts.
     pub k: usize,
+    /// An external wrench acts (the hand force): one more quadrature, its work, at the end.
+    pub external: bool,
 }
 
 impl Layout {
@@ -76,8 +78,12 @@ impl Layout {
     pub fn contact(&self, c: usize) -> usize {
         5 * self.n + 9 + 2 * c
     }
-    pub fn len(&self) -> usize {
+    /// Work of the external wrench (J), when there is one.
+    pub fn external_work(&self) -> usize {
         5 * self.n + 9 + 2 * self.k
+    }
+    pub fn len(&self) -> usize {
+        5 * self.n + 9 + 2 * self.k + usize::from(self.external)
     }
 }
 
@@ -156,6 +162,8 @@ pub struct System<'a, C: Controller> {
     pub last_t: f64,
     /// Cumulative kinetic/potential energy jumps at impacts and projections (J).
     pub jumps: Jumps,
+    /// A constant wrench at a body point (the hand force), its work a quadrature of its own.
+    pub external: Option<ExternalWrench>,
 }
 
 /// Energy jumps of the state at impacts (inelastic, <= 0) and at projections (J), cumulative.
@@ -187,7 +195,8 @@ impl<'a, C: Controller> System<'a, C> {
             data: Data::new(model),
             cd: ConstrainedData::new(model, contacts.len()),
             modes,
-            layout: Layout { n, k: contacts.len() },
+            layout: Layout { n, k: contacts.len(), external: false },
+            external: None,
             q: DVector::zeros(n),
             qd: DVector::zeros(n),
             i: DVector::zeros(n),
@@ -195,6 +204,14 @@ impl<'a, C: Controller> System<'a, C> {
             last_t: 0.0,
             jumps: Jumps::default(),
         }
+    }
+
+    /// Apply a constant external wrench (the hand force) during the run.
+    pub fn with_external(mut self, wrench: Option<ExternalWrench>) -> Self {
+        self.external = wrench;
+        self.layout.external = wrench.is_some();
+        self.cd.external = wrench.is_some();
+        self
     }
 
     fn split(&mut self, y: &DVector<f64>) {
@@ -225,19 +242,30 @@ impl<'a, C: Controller> System<'a, C> {
 
     /// Event functions of the current modes at the last evaluation, two per contact. A located
     /// event is a crossing from positive to negative (for the paper's law, any sign change of f_n).
+    ///
+    /// The third slot of a contact on a bounded surface (a rectangle) is the closed point's
+    /// distance inside the nearest edge: crossing it opens the contact. An open point over a
+    /// rectangle touches down when its gap crosses zero; beside it, its event value is its
+    /// distance to the rectangle's edge, which stays positive.
     pub fn events(&self, out: &mut [f64]) {
         for (c, (st, mode)) in self.cd.contacts.iter().zip(&self.modes).enumerate() {
+            let bounded = self.contacts[c].surface.is_bounded();
             let (a, b) = match *mode {
                 Mode::Bilateral => (st.f_n, 1.0),
+                Mode::Open if bounded && st.edge_margin < 0.0 => (st.gap.hypot(st.edge_margin), 1.0),
                 Mode::Open => (st.gap, 1.0),
                 Mode::Stick { .. } => (st.f_n, self.contacts[c].mu * st.f_n - st.f_t.norm()),
                 Mode::Slip { dir } => (st.f_n, st.slip_velocity.dot(&dir)),
             };
-            out[2 * c] = a;
-            out[2 * c + 1] = b;
+            out[EVENTS * c] = a;
+            out[EVENTS * c + 1] = b;
+            out[EVENTS * c + 2] = if bounded && mode.is_closed() { st.edge_margin } else { 1.0 };
         }
     }
 }
+
+/// Event slots per contact: the normal force or gap, the friction cone or sliding, the edge.
+pub const EVENTS: usize = 3;
 
 /// Energies stored at one state (J).
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
@@ -256,6 +284,9 @@ impl<C: Controller> Rhs for System<'_, C> {
         // The kinematics once, for the controller and the dynamics.
         update_kinematics(model, &mut self.data, &self.q, &self.qd);
         self.controller.input_with_kinematics(model, t, &self.q, &self.qd, &self.i, &self.data, &mut self.u);
+        if let Some(w) = &self.external {
+            w.generalized_force(model, &self.data, &mut self.cd.tau_ext);
+        }
         constrained_dynamics_from_kinematics(
             model,
             &mut self.data,
@@ -294,6 +325,9 @@ impl<C: Controller> Rhs for System<'_, C> {
         dy[l.joint_loss()] = joint;
         dy[l.friction_work()] = cd.contacts.iter().map(|c| c.friction_power()).sum();
         dy[l.normal_work()] = cd.contacts.iter().map(|c| c.normal_power()).sum();
+        if let Some(w) = &self.external {
+            dy[l.external_work()] = w.power(&self.data);
+        }
         for (c, st) in cd.contacts.iter().enumerate() {
             let (slip, fnv) = if st.closed { (st.slip_speed, st.f_n) } else { (0.0, 0.0) };
             dy[l.contact(c)] = slip;
@@ -360,7 +394,7 @@ pub fn simulate<C: Controller>(
             let (r, _, _) = contact_kinematics(sys, &y, c);
             let s = &sys.contacts[c].surface;
             let gap = s.distance(&r) / s.gradient(&r).norm();
-            if gap <= 1e-9 {
+            if gap <= 1e-9 && s.edge_margin(&r) >= 0.0 {
                 settle_closed(sys, &mut run, t, &mut y, c, &mut stats)?;
             }
         }
@@ -445,14 +479,14 @@ pub fn simulate<C: Controller>(
         for (c, d) in run.slip_dir.iter_mut().enumerate() {
             let st = &sys.cd.contacts[c];
             *d = match sys.modes[c] {
-                Mode::Slip { .. } if fired.is_none_or(|slot| slot / 2 != c) && st.slip_speed > SLIP_SPEED_MIN => Some((st.slip_velocity / st.slip_speed, st.slip_speed)),
+                Mode::Slip { .. } if fired.is_none_or(|slot| slot / EVENTS != c) && st.slip_speed > SLIP_SPEED_MIN => Some((st.slip_velocity / st.slip_speed, st.slip_speed)),
                 _ => None,
             };
         }
         // Time the paper's bilateral table spends pulling (f_n < 0), linear within the step.
         for c in 0..sys.contacts.len() {
             if sys.modes[c] == Mode::Bilateral {
-                let (a, b) = (run.g_prev[2 * c], run.g_new[2 * c]);
+                let (a, b) = (run.g_prev[EVENTS * c], run.g_new[EVENTS * c]);
                 stats.pulling_time[c] += if a < 0.0 && b < 0.0 {
                     step_h
                 } else if a < 0.0 || b < 0.0 {
@@ -503,7 +537,7 @@ pub fn simulate<C: Controller>(
             if let Some((dir, speed)) = *d {
                 sys.modes[c] = Mode::Slip { dir };
                 // v_t . d at the step's end with the new d: the sliding speed.
-                run.g_new[2 * c + 1] = speed;
+                run.g_new[EVENTS * c + 1] = speed;
             }
         }
         let mut changed = false;
@@ -613,10 +647,10 @@ impl Runner {
     fn new(dim: usize, n_contacts: usize) -> Self {
         Runner {
             stages: Stages::new(dim),
-            g_prev: vec![0.0; 2 * n_contacts],
-            g_new: vec![0.0; 2 * n_contacts],
-            g_try: vec![0.0; 2 * n_contacts],
-            g_lo: vec![0.0; 2 * n_contacts],
+            g_prev: vec![0.0; EVENTS * n_contacts],
+            g_new: vec![0.0; EVENTS * n_contacts],
+            g_try: vec![0.0; EVENTS * n_contacts],
+            g_lo: vec![0.0; EVENTS * n_contacts],
             slip_dir: vec![None; n_contacts],
             y_out: DVector::zeros(dim),
             f_out: DVector::zeros(dim),
@@ -656,13 +690,13 @@ fn track_gap<C: Controller>(sys: &System<'_, C>, stats: &mut RunStats) {
 
 /// The first event slot that crossed, if any.
 fn first_crossing(modes: &[Mode], g0: &[f64], g1: &[f64]) -> Option<usize> {
-    (0..g0.len()).find(|&k| crossed(modes[k / 2], k % 2, g0[k], g1[k]))
+    (0..g0.len()).find(|&k| crossed(modes[k / EVENTS], k % EVENTS, g0[k], g1[k]))
 }
 
 fn crossed(mode: Mode, slot: usize, a: f64, b: f64) -> bool {
     match (mode, slot) {
         (Mode::Bilateral, 0) => (a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0),
-        (Mode::Bilateral, _) => false,
+        (Mode::Bilateral, 1) => false,
         _ => a > 0.0 && b <= 0.0,
     }
 }
@@ -756,11 +790,29 @@ fn step_to<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: 
 
 /// Mode change at a located event.
 fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: &mut DVector<f64>, slot: usize, stats: &mut RunStats) -> Result<(), SimError> {
-    let c = slot / 2;
+    let c = slot / EVENTS;
     let before = sys.modes[c];
     let name = sys.contacts[c].name.clone();
     let mut loss = 0.0;
-    match (before, slot % 2) {
+    if slot % EVENTS == 2 {
+        // The point crossed an edge of its rectangle.
+        run.eval(sys, t, y, stats)?;
+        let r = sys.cd.contacts[c].position;
+        if before == Mode::Bilateral {
+            return Err(SimError::Contact {
+                t,
+                q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                what: format!(
+                    "contact `{name}` reached the edge of its rectangle at {:?}: the paper's bilateral law holds the point on the surface and cannot let it go past the edge; use law = \"coulomb\" (the contact opens at the edge), a larger half_size, or a plane",
+                    [r.x, r.y, r.z]
+                ),
+            });
+        }
+        sys.modes[c] = Mode::Open;
+        stats.events.push(ContactEvent { t, contact: name, from: before.name(), to: "open (edge)", energy_loss: 0.0 });
+        return Ok(());
+    }
+    match (before, slot % EVENTS) {
         (Mode::Bilateral, _) => {
             // The paper's table starts or stops pulling: logged, nothing changes.
             run.eval(sys, t, y, stats)?;
@@ -769,6 +821,23 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
             return Ok(());
         }
         (Mode::Open, _) => {
+            if sys.contacts[c].surface.is_bounded() {
+                // The workspace may hold a recorder row's evaluation: the event's state first.
+                run.eval(sys, t, y, stats)?;
+                let st = &sys.cd.contacts[c];
+                if st.edge_margin < 0.0 || st.gap.abs() > 1e-6 {
+                    // Past a rectangle's edge and below its plane, the point came back under the
+                    // table top: not a touchdown on its face.
+                    return Err(SimError::Contact {
+                        t,
+                        q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                        what: format!(
+                            "contact `{name}` moved back under the edge of its rectangle from below (gap {:.3e} m): the table top has no underside or rim to touch",
+                            st.gap
+                        ),
+                    });
+                }
+            }
             loss = impact(sys, run, t, y, c, stats)?;
         }
         (Mode::Stick { .. }, 0) | (Mode::Slip { .. }, 0) => {
@@ -894,16 +963,97 @@ fn enter_slip<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, 
     if st.f_n < 0.0 {
         return open_or_painleve(sys, run, t, y, c, dir, stats);
     }
-    if st.acceleration.dot(&dir) < -1e-9 * (1.0 + st.acceleration.norm()) {
+    // At a located cone-edge event the sliding force equals the sticking one up to the event's
+    // tolerance, so the point's acceleration is of that (tiny) order, and in 2D not along `dir`
+    // exactly (the sliding direction turns at once to the consistent one, which the smooth
+    // hand-over of the friction direction follows). A Painleve case decelerates at the scale of
+    // gravity and the arm's own accelerations.
+    let scale = 1.0 + st.acceleration.norm() + sys.model.gravity.norm();
+    let at = st.acceleration - st.normal * st.normal.dot(&st.acceleration);
+    let across = (at - dir * at.dot(&dir)).norm();
+    if st.acceleration.dot(&dir) < -1e-6 * scale || across > 1e-6 * scale {
+        // In the tangent plane the push's direction and the sliding one differ (an anisotropic
+        // arm): slide along the direction Coulomb's law admits.
+        if let Some(d) = consistent_slip_direction(sys, run, t, y, c, dir, stats)? {
+            sys.modes[c] = Mode::Slip { dir: d };
+            run.eval(sys, t, y, stats)?;
+            if sys.cd.contacts[c].f_n < 0.0 {
+                return open_or_painleve(sys, run, t, y, c, d, stats);
+            }
+            return Ok(());
+        }
+        sys.modes[c] = Mode::Slip { dir };
+        run.eval(sys, t, y, stats)?;
         return Err(SimError::Contact {
             t,
             q: q_of(y, sys),
             what: format!(
-                "contact `{name}`: no consistent contact mode (Painleve paradox): sticking violates the friction cone but sliding along {dir:?} decelerates"
+                "contact `{name}`: no consistent contact mode (Painleve paradox): sticking violates the friction cone but sliding along {dir:?} decelerates, as does every other sliding direction of the tangent plane"
             ),
         });
     }
     Ok(())
+}
+
+/// The sliding direction Coulomb's law admits at closed contact `c` starting to slide: a unit `d`
+/// in the tangent plane such that the point, sliding along `d` (friction `-mu f_n d`), accelerates
+/// along `d` (`a_t = alpha d`, `alpha >= 0`, `f_n >= 0`). Found by scanning 72 directions of the
+/// tangent plane for sign changes of `n . (d x a_t)` and bisecting each; the root nearest `d0`
+/// (the push's direction), or `None` when there is none.
+#[allow(clippy::too_many_arguments)]
+fn consistent_slip_direction<C: Controller>(
+    sys: &mut System<'_, C>,
+    run: &mut Runner,
+    t: f64,
+    y: &DVector<f64>,
+    c: usize,
+    d0: Vec3,
+    stats: &mut RunStats,
+) -> Result<Option<Vec3>, SimError> {
+    let nrm = sys.cd.contacts[c].normal;
+    let (t1, t2) = crate::contact::tangent_basis(&nrm);
+    let th0 = d0.dot(&t2).atan2(d0.dot(&t1));
+    let dir = |th: f64| t1 * th.cos() + t2 * th.sin();
+    // (perpendicular part n . (d x a_t), along part a_t . d, f_n) sliding along the angle.
+    let mut probe = |sys: &mut System<'_, C>, run: &mut Runner, th: f64| -> Result<(f64, f64, f64), SimError> {
+        let d = dir(th);
+        sys.modes[c] = Mode::Slip { dir: d };
+        run.eval(sys, t, y, stats)?;
+        let st = &sys.cd.contacts[c];
+        let at = st.acceleration - nrm * nrm.dot(&st.acceleration);
+        Ok((nrm.dot(&d.cross(&at)), at.dot(&d), st.f_n))
+    };
+    const K: usize = 72;
+    let step = std::f64::consts::TAU / K as f64;
+    let mut best: Option<(f64, f64)> = None;
+    let (mut th_a, mut fa) = (th0, probe(sys, run, th0)?);
+    for k in 1..=K {
+        let th_b = th0 + step * k as f64;
+        let fb = probe(sys, run, th_b)?;
+        if (fa.0 <= 0.0) != (fb.0 <= 0.0) {
+            let (mut lo, mut hi, mut flo) = (th_a, th_b, fa.0);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                let fm = probe(sys, run, mid)?;
+                if (fm.0 <= 0.0) == (flo <= 0.0) {
+                    lo = mid;
+                    flo = fm.0;
+                } else {
+                    hi = mid;
+                }
+            }
+            let th = 0.5 * (lo + hi);
+            let f = probe(sys, run, th)?;
+            if f.1 >= 0.0 && f.2 >= 0.0 {
+                let dist = (th - th0).min(std::f64::consts::TAU - (th - th0));
+                if best.is_none_or(|(_, d)| dist < d) {
+                    best = Some((th, dist));
+                }
+            }
+        }
+        (th_a, fa) = (th_b, fb);
+    }
+    Ok(best.map(|(th, _)| dir(th)))
 }
 
 /// Sliding would need the surface to pull: open the contact, unless the open point then
