@@ -3,7 +3,8 @@
 //!
 //! The surface's frame: the origin is the plane's `point`, the normal `n` its unit `normal`, the
 //! in-plane axes `e_u` = world x projected onto the plane and normalised (world y when x is within
-//! 1e-6 of the normal) and `e_v = n x e_u`. For a table with normal +z that is `e_u = x`,
+//! 1e-6 of the normal) and `e_v = n x e_u`; on a rectangle `e_u` is its own `axis` (projected) and
+//! the origin its centre. For a table with normal +z that is `e_u = x`,
 //! `e_v = y`, so `(u, v)` are the table's x and y measured from `point`.
 //!
 //! The braced joints `0..=b` (the braced point's body `b`) solve `p(q) = o + u e_u + v e_v`, three
@@ -25,12 +26,11 @@ pub const AT_TOL: f64 = 1e-10;
 
 /// The frame `(o, e_u, e_v, n)` of a flat surface, as the module documentation defines it.
 pub fn surface_frame(surface: &Surface) -> Result<(Vec3, Vec3, Vec3, Vec3), String> {
-    let (o, n) = match *surface {
-        Surface::Plane { point, normal } => (Vec3::from(point), Vec3::from(normal).normalize()),
-        #[allow(unreachable_patterns)]
-        _ => return Err("needs a flat surface (a plane) to give coordinates on".into()),
-    };
-    Ok(in_plane_axes(o, n, None))
+    match *surface {
+        Surface::Plane { point, normal } => Ok(in_plane_axes(Vec3::from(point), Vec3::from(normal).normalize(), None)),
+        Surface::Rectangle { point, normal, axis, .. } => Ok(in_plane_axes(Vec3::from(point), Vec3::from(normal).normalize(), Some(Vec3::from(axis)))),
+        _ => Err("needs a flat surface (a plane or a rectangle) to give coordinates on".into()),
+    }
 }
 
 /// `e_u` along `axis` (projected onto the plane) when given, else along world x (or y).
