@@ -2,18 +2,14 @@
 //! the viscous friction `D + D_m` of paper Eq (19):
 //! `(M + J_m) qdd = tau - h - g - (D + D_m) qd`.
 
-use crate::model::{Chain, Data, Model, Topology, Tree};
+use crate::model::{Data, Model, Topology};
 use crate::spatial::{ArticulatedInertia, Motion};
 use nalgebra::DVector;
 
 /// Joint accelerations of the whole model (links, rotor inertia, damping) into `data.qdd`.
 pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> &'a DVector<f64> {
     super::kinematics::joint_transforms(model, data, q);
-    if data.chain {
-        passes(Chain, model, data, qd, tau);
-    } else {
-        passes(Tree(&model.parents), model, data, qd, tau);
-    }
+    crate::model::on_topology!(model, data, |topo| passes(topo, model, data, qd, tau));
     &data.qdd
 }
 

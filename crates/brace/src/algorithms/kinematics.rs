@@ -2,7 +2,7 @@
 //! `J-dot q-dot` of any point fixed on a body.
 
 use super::planar::update_kinematics as planar_update;
-use crate::model::{Chain, Data, Model, Topology, Tree};
+use crate::model::{Data, Model, Topology};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::{DVector, Matrix3xX};
 
@@ -23,11 +23,7 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
 /// Joint transforms `X_up` and world placements of every body.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
     joint_transforms(model, data, q);
-    if data.chain {
-        world_poses(Chain, model, data)
-    } else {
-        world_poses(Tree(&model.parents), model, data)
-    }
+    crate::model::on_topology!(model, data, |topo| world_poses(topo, model, data))
 }
 
 /// World placements from the joint transforms in `data`, down the tree.
@@ -64,11 +60,7 @@ pub fn update_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &
 /// Body velocities, velocity-product and bias accelerations from the transforms already in
 /// `data` (after [`forward_kinematics`] at the same `q`).
 pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
-    if data.chain {
-        velocities(Chain, model, data, qd)
-    } else {
-        velocities(Tree(&model.parents), model, data, qd)
-    }
+    crate::model::on_topology!(model, data, |topo| velocities(topo, model, data, qd))
 }
 
 #[inline(always)]

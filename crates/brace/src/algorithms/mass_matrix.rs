@@ -4,7 +4,7 @@
 
 use super::planar::{crba as planar_crba, poses as planar_poses};
 use super::rnea::{rnea_passes, Velocities};
-use crate::model::{Chain, Data, Model, Topology, Tree};
+use crate::model::{Data, Model, Topology};
 use crate::spatial::single_dot;
 use nalgebra::DVector;
 
@@ -70,11 +70,7 @@ pub(crate) fn crba_from_kinematics(model: &Model, data: &mut Data) {
 /// axes in the world are independent dot products.
 #[inline(always)]
 fn crba_world(n: usize, model: &Model, data: &mut Data) {
-    if data.chain {
-        crba_world_on(n, Chain, model, data)
-    } else {
-        crba_world_on(n, Tree(&model.parents), model, data)
-    }
+    crate::model::on_topology!(model, data, |topo| crba_world_on(n, topo, model, data))
 }
 
 #[inline(always)]
@@ -121,11 +117,7 @@ fn crba_world_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data)
 /// CRBA in body coordinates: composite inertias carried to the parent, columns carried up.
 #[inline(always)]
 fn crba_passes(n: usize, model: &Model, data: &mut Data) {
-    if data.chain {
-        crba_passes_on(n, Chain, model, data)
-    } else {
-        crba_passes_on(n, Tree(&model.parents), model, data)
-    }
+    crate::model::on_topology!(model, data, |topo| crba_passes_on(n, topo, model, data))
 }
 
 #[inline(always)]

@@ -12,7 +12,7 @@
 //! `M` is three products per entry. The world poses come from
 //! [`super::forward_kinematics`].
 
-use crate::model::{Chain, Data, JointKind, Model, Topology, Tree};
+use crate::model::{Data, JointKind, Model, Topology};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::DVector;
 
@@ -186,11 +186,7 @@ fn world_subspace(joint: &crate::model::Joint, c: f64, s: f64, px: f64, py: f64)
 /// orientation: what CRBA and RNEA start from.
 #[inline(always)]
 pub(crate) fn poses(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
-    if data.chain {
-        poses_on(n, Chain, model, data, q)
-    } else {
-        poses_on(n, Tree(&model.parents), model, data, q)
-    }
+    crate::model::on_topology!(model, data, |topo| poses_on(n, topo, model, data, q))
 }
 
 #[inline(always)]
@@ -240,11 +236,7 @@ fn velocities<T: Topology>(n: usize, topo: T, pd: &mut PlanarData, qd: &[f64], q
 /// spatial version leaves them). The joint transforms `xup` are not formed.
 #[inline(always)]
 pub(crate) fn update_kinematics(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
-    if data.chain {
-        update_kinematics_on(n, Chain, model, data, q, qd)
-    } else {
-        update_kinematics_on(n, Tree(&model.parents), model, data, q, qd)
-    }
+    crate::model::on_topology!(model, data, |topo| update_kinematics_on(n, topo, model, data, q, qd))
 }
 
 #[inline(always)]
@@ -346,11 +338,7 @@ fn forces<T: Topology>(n: usize, topo: T, model: &Model, pd: &mut PlanarData, wi
 /// Inverse dynamics of the links, `M qdd + h + g`, into `out`, from the joint values.
 #[inline(always)]
 pub(crate) fn rnea(n: usize, model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    if data.chain {
-        rnea_on(n, Chain, model, data, q, qd, qdd, out)
-    } else {
-        rnea_on(n, Tree(&model.parents), model, data, q, qd, qdd, out)
-    }
+    crate::model::on_topology!(model, data, |topo| rnea_on(n, topo, model, data, q, qd, qdd, out))
 }
 
 #[inline(always)]
@@ -364,9 +352,5 @@ fn rnea_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &[
 /// `h + g` into `out` (the RNEA at `qdd = 0`) over the kinematics of [`update_kinematics`].
 pub(crate) fn bias(model: &Model, data: &mut Data, out: &mut DVector<f64>) {
     let out = out.as_mut_slice();
-    if data.chain {
-        crate::linalg::with_size!(model.nv(), forces, Chain, model, &mut data.planar_data, true, out)
-    } else {
-        crate::linalg::with_size!(model.nv(), forces, Tree(&model.parents), model, &mut data.planar_data, true, out)
-    }
+    crate::model::on_topology!(model, data, |topo| crate::linalg::with_size!(model.nv(), forces, topo, model, &mut data.planar_data, true, out))
 }

@@ -1,7 +1,7 @@
 //! Recursive Newton-Euler inverse dynamics, paper Eq (27).
 
 use super::planar::rnea as planar_rnea;
-use crate::model::{Chain, Data, Model, Topology, Tree};
+use crate::model::{Data, Model, Topology};
 use crate::spatial::{single_dot, Force, Motion};
 use nalgebra::DVector;
 
@@ -30,11 +30,7 @@ pub(crate) fn rnea_passes(
     with_gravity: bool,
     out: &mut [f64],
 ) {
-    if data.chain {
-        passes(n, Chain, model, data, vel, qdd, with_gravity, out)
-    } else {
-        passes(n, Tree(&model.parents), model, data, vel, qdd, with_gravity, out)
-    }
+    crate::model::on_topology!(model, data, |topo| passes(n, topo, model, data, vel, qdd, with_gravity, out))
 }
 
 #[inline(always)]

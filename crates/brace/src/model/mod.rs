@@ -36,6 +36,21 @@ pub(crate) trait Topology: Copy {
     fn parent(self, i: usize) -> Option<usize>;
 }
 
+/// `$body` with `$topo` the model's [`Topology`]: [`Chain`] on a chain (so the body compiles to
+/// the chain's loops), else [`Tree`] over the parent array. `$data.chain` says which.
+macro_rules! on_topology {
+    ($model:expr, $data:expr, |$topo:ident| $body:expr) => {
+        if $data.chain {
+            let $topo = $crate::model::Chain;
+            $body
+        } else {
+            let $topo = $crate::model::Tree(&$model.parents);
+            $body
+        }
+    };
+}
+pub(crate) use on_topology;
+
 /// A serial chain: `lambda(i) = i - 1`.
 #[derive(Clone, Copy)]
 pub(crate) struct Chain;
