@@ -11,6 +11,7 @@ use brace::model::{load_robot, parse_sidecar, parse_urdf, Data};
 use brace::sim::{simulate, Integrator, Recorder, SimOptions, System};
 use brace::spatial::{Mat3, Vec3};
 use brace::study::scenario::Scenario;
+use common::cross_slide;
 use brace::Model;
 use nalgebra::DVector;
 
@@ -110,20 +111,6 @@ fn arm7_braced_on_a_plane_closes_its_energy_balance_with_friction_payload_hand_f
     assert!(sliding > 10, "the point slides for a while ({sliding} rows)");
     assert!(stats.events.iter().filter(|e| e.to == "stick").count() >= 2 && stats.events.iter().any(|e| e.from == "stick" && e.to == "slip"));
     assert!(stats.steps + stats.rejected < 20_000, "bounded work: {} steps, {} rejected", stats.steps, stats.rejected);
-}
-
-/// A block on the table y = 0 under carriages along x and z (friction_2d.rs's cross slide).
-fn cross_slide(m1: f64, mz: f64, m2: f64) -> Model {
-    let link = |name: &str, m: f64, joint: &str, axis: &str| {
-        format!("[[links]]\nname = \"{name}\"\nmass = {m}\ncom = [0.0, 0.0, 0.0]\ninertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]\n[links.joint]\nname = \"{joint}\"\ntype = \"prismatic\"\naxis = {axis}\n")
-    };
-    let text = format!(
-        "gravity = [0.0, -9.81, 0.0]\n{}{}{}",
-        link("cx", m1, "x", "[1.0, 0.0, 0.0]"),
-        link("cz", mz, "z", "[0.0, 0.0, 1.0]"),
-        link("block", m2, "y", "[0.0, 1.0, 0.0]")
-    );
-    brace::model::parse_robot_toml("cross-slide", &text).unwrap()
 }
 
 /// A block sliding along x at v0 toward the edge x = x_e of a table top decelerates at

@@ -6,27 +6,10 @@ mod common;
 use brace::algorithms::ConstrainedOptions;
 use brace::contact::{Contact, ContactLaw, Surface};
 use brace::control::ConstantInput;
-use brace::model::parse_robot_toml;
+use common::cross_slide;
 use brace::sim::{simulate, Integrator, Recorder, SimOptions, System};
 use brace::spatial::Vec3;
-use brace::Model;
 use nalgebra::DVector;
-
-/// A block on the table y = 0 under carriages along x and z: effective masses m1 + mz + m2 along
-/// x and mz + m2 along z, so friction decelerates the two velocity components unequally and the
-/// sliding direction turns.
-fn cross_slide(m1: f64, mz: f64, m2: f64) -> Model {
-    let link = |name: &str, m: f64, joint: &str, axis: &str| {
-        format!("[[links]]\nname = \"{name}\"\nmass = {m}\ncom = [0.0, 0.0, 0.0]\ninertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]\n[links.joint]\nname = \"{joint}\"\ntype = \"prismatic\"\naxis = {axis}\n")
-    };
-    let text = format!(
-        "gravity = [0.0, -9.81, 0.0]\n{}{}{}",
-        link("cx", m1, "x", "[1.0, 0.0, 0.0]"),
-        link("cz", mz, "z", "[0.0, 0.0, 1.0]"),
-        link("block", m2, "y", "[0.0, 1.0, 0.0]")
-    );
-    parse_robot_toml("cross-slide", &text).unwrap()
-}
 
 /// The slide solved by hand. With a = F / M_x, b = F / M_z (F = mu m2 g), the velocity obeys
 /// v_x' = -a v_x / |v|, v_z' = -b v_z / |v|, so dv_z / dv_x = (b v_z) / (a v_x): the path in

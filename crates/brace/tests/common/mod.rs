@@ -245,3 +245,19 @@ pub fn planar_robot_and_state() -> impl Strategy<Value = (Model, DVector<f64>, D
             .prop_map(|(m, q, qd, qdd)| (m, DVector::from_vec(q), DVector::from_vec(qd), DVector::from_vec(qdd)))
     })
 }
+
+/// A block on the table y = 0 under carriages along x and z: effective masses m1 + mz + m2 along
+/// x and mz + m2 along z, so friction decelerates the two velocity components unequally and the
+/// sliding direction turns.
+pub fn cross_slide(m1: f64, mz: f64, m2: f64) -> Model {
+    let link = |name: &str, m: f64, joint: &str, axis: &str| {
+        format!("[[links]]\nname = \"{name}\"\nmass = {m}\ncom = [0.0, 0.0, 0.0]\ninertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]\n[links.joint]\nname = \"{joint}\"\ntype = \"prismatic\"\naxis = {axis}\n")
+    };
+    let text = format!(
+        "gravity = [0.0, -9.81, 0.0]\n{}{}{}",
+        link("cx", m1, "x", "[1.0, 0.0, 0.0]"),
+        link("cz", mz, "z", "[0.0, 0.0, 1.0]"),
+        link("block", m2, "y", "[0.0, 1.0, 0.0]")
+    );
+    brace::model::parse_robot_toml("cross-slide", &text).unwrap()
+}
