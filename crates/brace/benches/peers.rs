@@ -372,9 +372,9 @@ fn time_ops(name: &str, mark: &str, b: &Bench, data: &mut Data, all: bool, timin
             sys.contacts = black_box(&contacts[k]);
             sys.controller.0.copy_from(black_box(&s.u));
             y.fill(0.0);
-            y.rows_range_mut(layout.q()).copy_from(black_box(&s.q));
-            y.rows_range_mut(layout.qd()).copy_from(black_box(&s.v));
-            y.rows_range_mut(layout.i()).copy_from(black_box(&s.i));
+            y.rows_range_mut(layout.q_range()).copy_from(black_box(&s.q));
+            y.rows_range_mut(layout.qd_range()).copy_from(black_box(&s.v));
+            y.rows_range_mut(layout.current_range()).copy_from(black_box(&s.i));
             sys.eval(0.0, &y, &mut stages.k[0]).unwrap();
             stages.rk4(&mut sys, 0.0, &y, RK4_STEP, &mut y_new).unwrap();
             black_box(&y_new);

@@ -3,7 +3,12 @@
 //! Integrals come from the quadratures integrated with the dynamics; maxima and peaks from the
 //! recorded series.
 
-use crate::sim::{Energies, Layout, Recorder, RunStats};
+pub mod summary;
+
+pub use summary::Summary;
+
+use crate::sim::{ContactQuantity, Energies, EnergyJump, Quantity, Recorder, RunStats};
+use crate::spatial::Vec3;
 use serde::Serialize;
 
 /// Version of the summary layout (docs/summary.md).
@@ -19,10 +24,53 @@ pub struct Stat {
     pub max: f64,
 }
 
+/// The hand's tracking error, paper Eq (33): `e = r_d - r`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Tracking {
+    /// `e_x = x_d - x`, from the quadratures of `e_x` and `e_x^2`.
     pub ex: Stat,
+    /// `e_y = y_d - y`, from the quadratures of `e_y` and `e_y^2`.
     pub ey: Stat,
+    /// The 3D error of a spatial task (the pen writing on a table), absent for planar ones.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spatial: Option<SpatialTracking>,
+}
+
+/// The 3D tracking error `e = p_d - p` of a spatial task, over the recorded rows: time-weighted
+/// by the trapezoidal rule between rows, maxima over the rows (docs/summary.md).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SpatialTracking {
+    /// Root mean square of `|p_d - p|` over time (m).
+    pub rms: f64,
+    /// Largest `|p_d - p|` over the recorded rows (m).
+    pub max: f64,
+    /// `e_z = z_d - z`: mean, root mean square and largest size (m).
+    pub ez: Stat,
+}
+
+/// [`SpatialTracking`] of the rows `r0..=r1` at times `t[r]` with errors `e(r) = p_d - p` (m).
+/// A single row gives its own values.
+pub fn spatial_tracking(t: &[f64], r0: usize, r1: usize, mut e: impl FnMut(usize) -> Vec3) -> SpatialTracking {
+    let (mut sq, mut z, mut z2, mut max, mut zmax) = (0.0, 0.0, 0.0, 0.0_f64, 0.0_f64);
+    let mut prev = e(r0);
+    max = max.max(prev.norm());
+    zmax = zmax.max(prev.z.abs());
+    for r in r0..r1 {
+        let next = e(r + 1);
+        let h = t[r + 1] - t[r];
+        sq += 0.5 * h * (prev.norm_squared() + next.norm_squared());
+        z += 0.5 * h * (prev.z + next.z);
+        z2 += 0.5 * h * (prev.z * prev.z + next.z * next.z);
+        max = max.max(next.norm());
+        zmax = zmax.max(next.z.abs());
+        prev = next;
+    }
+    let dt = t[r1] - t[r0];
+    if !(dt > 0.0) {
+        let (n, ez) = (prev.norm(), prev.z);
+        return SpatialTracking { rms: n, max: n, ez: Stat { mean: ez, rms: ez.abs(), max: ez.abs() } };
+    }
+    SpatialTracking { rms: (sq / dt).max(0.0).sqrt(), max, ez: Stat { mean: z / dt, rms: (z2 / dt).max(0.0).sqrt(), max: zmax } }
 }
 
 impl Tracking {
@@ -129,65 +177,72 @@ pub struct Interval {
     pub ik: Ik,
 }
 
+/// The recorded rows nearest to times `t0` and `t1`.
+pub fn rows_of(rec: &Recorder, t0: f64, t1: f64) -> (usize, usize) {
+    let w = rec.columns.len();
+    let t = rec.index(Quantity::Time).expect("time is recorded");
+    let row_at = |time: f64| -> usize {
+        (0..rec.len()).min_by(|&a, &b| (rec.data[a * w + t] - time).abs().total_cmp(&(rec.data[b * w + t] - time).abs())).unwrap_or(0)
+    };
+    (row_at(t0), row_at(t1))
+}
+
 /// Build the metrics of `[t0, t1]` from the recorded rows (which carry the quadratures).
 /// `energies(row)` gives the stored energies at a recorded row.
 pub fn interval(
     rec: &Recorder,
-    layout: &Layout,
-    contact_names: &[String],
     stats: &RunStats,
     t0: f64,
     t1: f64,
     mut energies: impl FnMut(usize) -> Energies,
 ) -> Interval {
-    let n = layout.n;
+    use Quantity::*;
+    let n = rec.joints();
+    let nc = rec.layout.contacts;
     let w = rec.columns.len();
-    let col = |name: &str| rec.column_index(name).unwrap_or_else(|| panic!("recorder column {name}"));
-    let rows = rec.len();
-    let t = col("t");
-    let row_at = |time: f64| -> usize {
-        (0..rows).min_by(|&a, &b| (rec.data[a * w + t] - time).abs().total_cmp(&(rec.data[b * w + t] - time).abs())).unwrap_or(0)
-    };
-    let (r0, r1) = (row_at(t0), row_at(t1));
+    let col = |q: Quantity| rec.index(q).unwrap_or_else(|| panic!("recorder column {q:?}"));
+    let t = col(Time);
+    let (r0, r1) = rows_of(rec, t0, t1);
     let (t0, t1) = (rec.data[r0 * w + t], rec.data[r1 * w + t]);
     let dt = (t1 - t0).max(1e-300);
-    let diff = |name: &str| {
-        let c = col(name);
+    let diff = |q: Quantity| {
+        let c = col(q);
         rec.data[r1 * w + c] - rec.data[r0 * w + c]
     };
     let range = r0..=r1;
-    let max_abs = |name: &str| {
-        let c = col(name);
+    let max_abs = |q: Quantity| {
+        let c = col(q);
         range.clone().map(|r| rec.data[r * w + c].abs()).fold(0.0, f64::max)
     };
-    let stat = |e: &str| {
-        let mean = diff(&format!("int_{e}")) / dt;
-        let ms = diff(&format!("int_{e}2")) / dt;
+    let stat = |e: Quantity, int: Quantity, int2: Quantity| {
+        let mean = diff(int) / dt;
+        let ms = diff(int2) / dt;
         Stat { mean, rms: ms.max(0.0).sqrt(), max: max_abs(e) }
     };
-    let tracking = Tracking { ex: stat("ex"), ey: stat("ey") };
+    let tracking = Tracking { ex: stat(Ex, IntEx, IntEx2), ey: stat(Ey, IntEy, IntEy2), spatial: None };
 
-    let work: Vec<f64> = (1..=n).map(|k| diff(&format!("W{k}"))).collect();
-    let electrical: Vec<f64> = (1..=n).map(|k| diff(&format!("E{k}"))).collect();
+    let work: Vec<f64> = (0..n).map(|k| diff(Work(k))).collect();
+    let electrical: Vec<f64> = (0..n).map(|k| diff(Electrical(k))).collect();
     let work_sum: f64 = work.iter().sum();
     let electrical_sum: f64 = electrical.iter().sum();
     let (e0, e1) = (energies(r0), energies(r1));
     let whole = t0 <= 1e-12;
-    let (j_il, j_ir) = (diff("jump_impact_link"), diff("jump_impact_rotor"));
-    let (j_pl, j_pr, j_pp) = (diff("jump_projection_link"), diff("jump_projection_rotor"), diff("jump_projection_potential"));
+    let (j_il, j_ir) = (diff(Jump(EnergyJump::ImpactLink)), diff(Jump(EnergyJump::ImpactRotor)));
+    let (j_pl, j_pr, j_pp) =
+        (diff(Jump(EnergyJump::ProjectionLink)), diff(Jump(EnergyJump::ProjectionRotor)), diff(Jump(EnergyJump::ProjectionPotential)));
     let impact_loss = -(j_il + j_ir);
-    let copper = diff("copper");
-    let gear = diff("gear_loss");
-    let joint = diff("joint_loss");
-    let friction_loss = -diff("friction_work");
-    let normal_work = diff("normal_work");
+    let copper = diff(Copper);
+    let gear = diff(GearLoss);
+    let joint = diff(JointLoss);
+    let friction_loss = -diff(FrictionWork);
+    let normal_work = diff(NormalWork);
     let magnetic_change = e1.magnetic - e0.magnetic;
     let rotor_change = e1.rotor_kinetic - e0.rotor_kinetic;
     let link_change = e1.link_kinetic - e0.link_kinetic;
     let potential_change = e1.potential - e0.potential;
     let electrical_residual =
         electrical_sum - (copper + magnetic_change + (rotor_change - j_ir - j_pr) + gear + work_sum);
-    let external_work = rec.column_index("external_work").map(|_| diff("external_work"));
+    let external_work = rec.index(ExternalWork).map(|_| diff(ExternalWork));
     let mut link_residual = work_sum
         - ((link_change - j_il - j_pl) + (potential_change - j_pp) + joint
             + friction_loss
@@ -219,8 +274,8 @@ pub fn interval(
         link_residual,
     };
 
-    let series_rms = |name: &str| {
-        let c = col(name);
+    let series_rms = |q: Quantity| {
+        let c = col(q);
         let mut acc = 0.0;
         for r in r0..r1 {
             let (a, b) = (rec.data[r * w + c], rec.data[(r + 1) * w + c]);
@@ -230,30 +285,31 @@ pub fn interval(
         (acc / dt).sqrt()
     };
     let motors = Motors {
-        peak_current: (1..=n).map(|k| max_abs(&format!("i{k}"))).collect(),
-        rms_current: (1..=n).map(|k| series_rms(&format!("i{k}"))).collect(),
-        peak_voltage: (1..=n).map(|k| max_abs(&format!("v{k}"))).collect(),
+        peak_current: (0..n).map(|k| max_abs(Current(k))).collect(),
+        rms_current: (0..n).map(|k| series_rms(Current(k))).collect(),
+        peak_voltage: (0..n).map(|k| max_abs(Voltage(k))).collect(),
     };
 
-    let contact = if contact_names.is_empty() {
+    let contact = if nc == 0 {
         None
     } else {
-        let per: Vec<ContactSummary> = contact_names
+        let per: Vec<ContactSummary> = rec
+            .contact_names
             .iter()
             .enumerate()
             .map(|(c, name)| {
-                let fnc = col(&format!("{name}_fn"));
-                let mode = col(&format!("{name}_mode"));
+                let fnc = col(Contact(c, ContactQuantity::Fn));
+                let mode = col(Contact(c, ContactQuantity::Mode));
                 let closed: Vec<f64> = range.clone().filter(|&r| rec.data[r * w + mode] != 1.0).map(|r| rec.data[r * w + fnc]).collect();
                 ContactSummary {
                     name: name.clone(),
                     fn_min: closed.iter().copied().fold(f64::INFINITY, f64::min),
-                    fn_mean: diff(&format!("{name}_fn_integral")) / dt,
+                    fn_mean: diff(FnIntegral(c)) / dt,
                     fn_max: closed.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                     pulling_time: if whole { stats.pulling_time.get(c).copied().unwrap_or(0.0) } else { pulling_in(rec, fnc, t, r0, r1) },
-                    slip_distance: diff(&format!("{name}_slip_distance")),
+                    slip_distance: diff(SlipDistance(c)),
                     // The quadrature sums the contacts: a per-contact figure only for one contact.
-                    friction_loss: if contact_names.len() == 1 { friction_loss } else { f64::NAN },
+                    friction_loss: if nc == 1 { friction_loss } else { f64::NAN },
                 }
             })
             .collect();
@@ -266,8 +322,8 @@ pub fn interval(
             per_contact: per,
         })
     };
-    let clamped = col("ik_clamped");
-    let short = col("ik_shortfall");
+    let clamped = col(IkClamped);
+    let short = col(IkShortfall);
     let mut clamped_time = 0.0;
     for r in r0..r1 {
         let h = rec.data[(r + 1) * w + t] - rec.data[r * w + t];

@@ -5,6 +5,8 @@
 //! `X` from frame A to frame B holds `E`, the rotation taking A-coordinates to B-coordinates, and
 //! `r`, the position of B's origin in A-coordinates (Featherstone's `X = rot(E) xlt(r)`).
 
+pub(crate) mod planar;
+
 use nalgebra::{Matrix3, Vector3};
 
 pub type Vec3 = Vector3<f64>;

@@ -297,8 +297,8 @@ fn braced_run(model: &Model, contacts: &[Contact], q0: &DVector<f64>, integrator
     let (y, stats) = simulate(&mut sys, &o, q0, &DVector::zeros(n), &DVector::zeros(n), &mut rec).unwrap();
     let e1 = sys.energies(&y);
     let l = sys.layout;
-    let w: f64 = y.rows_range(l.work()).sum();
-    let e: f64 = y.rows_range(l.electrical()).sum();
+    let w: f64 = y.rows_range(l.work_range()).sum();
+    let e: f64 = y.rows_range(l.electrical_range()).sum();
     let electrical_residual =
         e - (y[l.copper()] + (e1.magnetic - e0.magnetic) + (e1.rotor_kinetic - e0.rotor_kinetic - stats.jumps.projection_rotor) + y[l.gear_loss()] + w);
     let link_residual = w

@@ -73,7 +73,7 @@ fn arm7_braced_on_a_plane_closes_its_energy_balance_with_friction_payload_hand_f
     println!("events {:?}\nsteps {} rejected {} gap {:e}", stats.events, stats.steps, stats.rejected, stats.max_gap);
     let l = sys.layout;
     let e1 = sys.energies(&y);
-    let work: f64 = y.rows_range(l.work()).sum();
+    let work: f64 = y.rows_range(l.work_range()).sum();
     let external = y[l.external_work()];
     let (joint, friction, normal) = (y[l.joint_loss()], -y[l.friction_work()], y[l.normal_work()]);
     let j = stats.jumps;

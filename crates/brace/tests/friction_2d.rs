@@ -180,7 +180,7 @@ fn a_slipping_point_whose_push_turns_keeps_the_cone_edge_against_its_velocity() 
     }
     assert!(turned > 1.0, "the sliding direction turns ({turned} rad)");
     let l = sys.layout;
-    let work: f64 = y.rows_range(l.work()).sum();
+    let work: f64 = y.rows_range(l.work_range()).sum();
     let ke = 0.5 * ((m1 + mz + m2) * y[3] * y[3] + (mz + m2) * y[4] * y[4]);
     let friction = y[l.friction_work()];
     assert!(friction < 0.0);

@@ -109,7 +109,7 @@ proptest! {
         let mut data = Data::new(&model);
         data.use_spatial_path();
         // The body-coordinate CRBA, the form of the reference (the world form differs in round-off).
-        data.crba_in_world = false;
+        data.use_body_crba();
         let m = mass_links(&model, &mut data, &q);
         let mref = chain_crba(&model, &q);
         prop_assert!((&m - &mref).amax() <= 1e-14 * mref.amax(), "M {m} vs {mref}");

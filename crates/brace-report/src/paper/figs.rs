@@ -2,10 +2,11 @@
 //! time series behind them as CSV.
 
 use super::jobs::{sec43_stem, Done, Job, Reading, Runs, POSITIONS, RADII};
-use crate::figures::col;
+use crate::figures::{col, Source};
 use crate::plot::{arm_animation, bar_chart, multi_panel, xy_chart, ArmPose, Frame, Marker, Panel, RGBColor, Scene, Series, Style};
 use crate::{Error, Result};
 use brace::algorithms::{forward_kinematics, point_position};
+use brace::sim::{Axis, ContactQuantity, Quantity};
 use brace::Data;
 use rayon::prelude::*;
 use std::path::Path;
@@ -58,11 +59,11 @@ fn fig3(runs: &Runs, dir: &Path, r: Reading) -> Result<()> {
     let b = need(runs, &Job::new("sec4.1-braced", r))?;
     let u = need(runs, &Job::new("sec4.1-unbraced", r))?;
     let (rb, ru) = (&b.out.recorder, &u.out.recorder);
-    let (xd, yd) = (col(rb, "hand_xd"), col(rb, "hand_yd"));
-    let (bx, by) = (col(rb, "hand_x"), col(rb, "hand_y"));
-    let (ux, uy) = (col(ru, "hand_x"), col(ru, "hand_y"));
-    let (uex, uey) = (col(ru, "elbow_x"), col(ru, "elbow_y"));
-    let (bex, bey) = (col(rb, "elbow_x"), col(rb, "elbow_y"));
+    let (xd, yd) = (col(rb, Quantity::HandXd), col(rb, Quantity::HandYd));
+    let (bx, by) = (col(rb, Source::Point("hand", Axis::X)), col(rb, Source::Point("hand", Axis::Y)));
+    let (ux, uy) = (col(ru, Source::Point("hand", Axis::X)), col(ru, Source::Point("hand", Axis::Y)));
+    let (uex, uey) = (col(ru, Source::Point("elbow", Axis::X)), col(ru, Source::Point("elbow", Axis::Y)));
+    let (bex, bey) = (col(rb, Source::Point("elbow", Axis::X)), col(rb, Source::Point("elbow", Axis::Y)));
     let tx = [0.0, 1.3];
     let ty = [0.0, 0.0];
     let elbow_label = format!("braced elbow on the table (x = {:.3} m)", mean(&bex));
@@ -102,12 +103,12 @@ fn error_panels(path: &Path, title: &str, runs: &[(&str, &Done, RGBColor)], with
         .iter()
         .map(|(label, d, c)| {
             let rec = &d.out.recorder;
-            let (ex, ey) = (mm(&col(rec, "ex")), mm(&col(rec, "ey")));
+            let (ex, ey) = (mm(&col(rec, Quantity::Ex)), mm(&col(rec, Quantity::Ey)));
             let s = &d.out.summary.tracking;
             S {
                 label: label.to_string(),
                 mean_label: format!("{label}: mean"),
-                t: col(rec, "t"),
+                t: col(rec, Quantity::Time),
                 e: [ex, ey],
                 m: [s.ex.mean * 1e3, s.ey.mean * 1e3],
                 c: *c,
@@ -222,13 +223,13 @@ fn contact_force(runs: &Runs, dir: &Path) -> Result<()> {
     let m = need(runs, &Job::new("sec4.1-braced", Reading::Measured))?;
     let n = need(runs, &Job::new("sec4.1-braced", Reading::Nominal))?;
     let (rm, rn) = (&m.out.recorder, &n.out.recorder);
-    let (tm, tn) = (col(rm, "t"), col(rn, "t"));
-    let (fm, fnn) = (col(rm, "elbow_fn"), col(rn, "elbow_fn"));
+    let (tm, tn) = (col(rm, Quantity::Time), col(rn, Quantity::Time));
+    let (fm, fnn) = (col(rm, Source::Contact("elbow", ContactQuantity::Fn)), col(rn, Source::Contact("elbow", ContactQuantity::Fn)));
     let mu = m.scenario.contacts.first().map(|c| c.mu).unwrap_or(f64::NAN);
     let eps = m.scenario.contacts.first().map(|c| c.slip_eps).unwrap_or(f64::NAN);
     let mu_fn: Vec<f64> = fm.iter().map(|f| mu * f).collect();
-    let ft = col(rm, "elbow_ft");
-    let slip = mm(&col(rm, "elbow_slip_speed"));
+    let ft = col(rm, Source::Contact("elbow", ContactQuantity::Ft));
+    let slip = mm(&col(rm, Source::Contact("elbow", ContactQuantity::SlipSpeed)));
     let eps_line = [eps * 1e3; 2];
     let tspan = [tm.first().copied().unwrap_or(0.0), tm.last().copied().unwrap_or(1.0)];
     let mu_label = format!("μ f_n (μ = {mu})");
@@ -262,12 +263,10 @@ fn contact_force(runs: &Runs, dir: &Path) -> Result<()> {
 /// Joint polyline (base, joints 2-4, hand) of a recorded row.
 fn arm_polyline(d: &Done, data: &mut Data, row: usize) -> Vec<(f64, f64)> {
     let rec = &d.out.recorder;
-    let w = rec.columns.len();
     let model = &d.scenario.model;
     let mut q = d.scenario.q0.clone();
     for k in 0..model.nv() {
-        let c = rec.column_index(&format!("q{}", k + 1)).expect("recorded q");
-        q[k] = rec.data[row * w + c];
+        q[k] = rec.value(row, Quantity::Q(k));
     }
     forward_kinematics(model, data, &q);
     let mut pts: Vec<(f64, f64)> = (0..model.nv()).map(|k| (data.o_pos[k].x, data.o_pos[k].y)).collect();
@@ -282,7 +281,7 @@ fn animation(runs: &Runs, dir: &Path) -> Result<()> {
     let u = need(runs, &Job::new("sec4.1-unbraced", Reading::Nominal))?;
     let rows = b.out.recorder.len().min(u.out.recorder.len());
     let frames_n = 100usize.min(rows);
-    let t = col(&b.out.recorder, "t");
+    let t = col(&b.out.recorder, Quantity::Time);
     let mut data_b = Data::new(&b.scenario.model);
     let mut data_u = Data::new(&u.scenario.model);
     let mut frames = vec![];
@@ -296,7 +295,7 @@ fn animation(runs: &Runs, dir: &Path) -> Result<()> {
             ],
         });
     }
-    let (xd, yd) = (col(&b.out.recorder, "hand_xd"), col(&b.out.recorder, "hand_yd"));
+    let (xd, yd) = (col(&b.out.recorder, Quantity::HandXd), col(&b.out.recorder, Quantity::HandYd));
     let desired: Vec<(f64, f64)> = xd.iter().copied().zip(yd.iter().copied()).collect();
     let e0 = frames.first().map(|f| f.arms[0].joints[2]).unwrap_or((0.0, 0.0));
     let markers = [Marker { label: "braced elbow", x: e0.0, y: e0.1 }];
@@ -436,22 +435,22 @@ pub fn series_csv(runs: &Runs, data_dir: &Path) -> Result<Vec<String>> {
     for r in Reading::BOTH {
         let (Some(b), Some(u)) = (runs.get(&Job::new("sec4.1-braced", r)), runs.get(&Job::new("sec4.1-unbraced", r))) else { continue };
         let cols = [
-            (b, "t", "t_s"),
-            (b, "hand_xd", "xd_m"),
-            (b, "hand_yd", "yd_m"),
-            (b, "hand_x", "braced_x_m"),
-            (b, "hand_y", "braced_y_m"),
-            (b, "ex", "braced_ex_m"),
-            (b, "ey", "braced_ey_m"),
-            (b, "elbow_x", "braced_elbow_x_m"),
-            (b, "elbow_fn", "braced_fn_N"),
-            (b, "elbow_ft", "braced_ft_N"),
-            (u, "hand_x", "unbraced_x_m"),
-            (u, "hand_y", "unbraced_y_m"),
-            (u, "ex", "unbraced_ex_m"),
-            (u, "ey", "unbraced_ey_m"),
-            (u, "elbow_x", "unbraced_elbow_x_m"),
-            (u, "elbow_y", "unbraced_elbow_y_m"),
+            (b, Source::from(Quantity::Time), "t_s"),
+            (b, Source::from(Quantity::HandXd), "xd_m"),
+            (b, Source::from(Quantity::HandYd), "yd_m"),
+            (b, Source::Point("hand", Axis::X), "braced_x_m"),
+            (b, Source::Point("hand", Axis::Y), "braced_y_m"),
+            (b, Source::from(Quantity::Ex), "braced_ex_m"),
+            (b, Source::from(Quantity::Ey), "braced_ey_m"),
+            (b, Source::Point("elbow", Axis::X), "braced_elbow_x_m"),
+            (b, Source::Contact("elbow", ContactQuantity::Fn), "braced_fn_N"),
+            (b, Source::Contact("elbow", ContactQuantity::Ft), "braced_ft_N"),
+            (u, Source::Point("hand", Axis::X), "unbraced_x_m"),
+            (u, Source::Point("hand", Axis::Y), "unbraced_y_m"),
+            (u, Source::from(Quantity::Ex), "unbraced_ex_m"),
+            (u, Source::from(Quantity::Ey), "unbraced_ey_m"),
+            (u, Source::Point("elbow", Axis::X), "unbraced_elbow_x_m"),
+            (u, Source::Point("elbow", Axis::Y), "unbraced_elbow_y_m"),
         ];
         let name = format!("sec4.1-{}.csv", r.key());
         write_columns(&data_dir.join(&name), &cols.map(|(d, c, k)| (col(&d.out.recorder, c), k)))?;
@@ -461,10 +460,10 @@ pub fn series_csv(runs: &Runs, data_dir: &Path) -> Result<Vec<String>> {
     for c in 1..=3 {
         if let Some(d) = runs.get(&Job::new(&format!("sec4.2-condition-{c}"), Reading::Measured)) {
             if cols.is_empty() {
-                cols.push((col(&d.out.recorder, "t"), "t_s".into()));
+                cols.push((col(&d.out.recorder, Quantity::Time), "t_s".into()));
             }
-            cols.push((col(&d.out.recorder, "ex"), format!("condition{c}_ex_m")));
-            cols.push((col(&d.out.recorder, "ey"), format!("condition{c}_ey_m")));
+            cols.push((col(&d.out.recorder, Quantity::Ex), format!("condition{c}_ex_m")));
+            cols.push((col(&d.out.recorder, Quantity::Ey), format!("condition{c}_ey_m")));
         }
     }
     if !cols.is_empty() {

@@ -4,6 +4,8 @@
 use super::doc::{fmt_num, Cell, Fmt, Section, Table};
 use super::figs::{hand_rms, Fig};
 use super::jobs::{integrator_pairs, sec43_stem, Done, Integ, Job, Reading, Runs, FRICTION_STEMS, POSITIONS, RADII, SLIP_EPS};
+use crate::figures::Source;
+use brace::sim::{Axis, ContactQuantity, Quantity};
 use brace::study::Summary;
 use std::f64::consts::PI;
 
@@ -67,14 +69,14 @@ fn cols<'a>(head: &[(&'a str, &'a str)], mid: &[(&'a str, &'a str)], tail: &[(&'
 /// Mean and largest distance from the elbow to the hand over a run (m).
 pub(super) fn elbow_hand(d: &Done) -> (f64, f64) {
     let rec = &d.out.recorder;
-    let c = |n: &str| crate::figures::col(rec, n);
-    let (ex, ey, hx, hy) = (c("elbow_x"), c("elbow_y"), c("hand_x"), c("hand_y"));
+    let c = |n: Source| crate::figures::col(rec, n);
+    let (ex, ey, hx, hy) = (c(Source::Point("elbow", Axis::X)), c(Source::Point("elbow", Axis::Y)), c(Source::Point("hand", Axis::X)), c(Source::Point("hand", Axis::Y)));
     let dist: Vec<f64> = (0..ex.len().min(hx.len())).map(|k| (hx[k] - ex[k]).hypot(hy[k] - ey[k])).collect();
     (dist.iter().sum::<f64>() / dist.len().max(1) as f64, dist.iter().copied().fold(0.0, f64::max))
 }
 
 fn elbow_x0(d: &Done) -> f64 {
-    crate::figures::col(&d.out.recorder, "elbow_x").first().copied().unwrap_or(f64::NAN)
+    crate::figures::col(&d.out.recorder, Source::Point("elbow", Axis::X)).first().copied().unwrap_or(f64::NAN)
 }
 
 pub(super) fn cap(s: &str) -> String {
@@ -190,7 +192,7 @@ pub fn sec41(runs: &Runs, figs: &[Fig]) -> Section {
         .iter()
         .filter_map(|r| {
             let d = runs.get(&Job::new("sec4.1-unbraced", *r))?;
-            let y = crate::figures::col(&d.out.recorder, "elbow_y").into_iter().fold(f64::INFINITY, f64::min);
+            let y = crate::figures::col(&d.out.recorder, Source::Point("elbow", Axis::Y)).into_iter().fold(f64::INFINITY, f64::min);
             Some(format!("{} m ({} reading)", fmt_num(y, Fmt::Signed(3)), r.key()))
         })
         .collect();
@@ -596,8 +598,8 @@ pub fn friction(runs: &Runs) -> Section {
     for stem in FRICTION_STEMS {
         if let Some(d) = runs.get(&Job::new(stem, Reading::Measured)) {
             let rec = &d.out.recorder;
-            let c = |n: &str| crate::figures::col(rec, n);
-            let (t, v, ft, f_n) = (c("t"), c("elbow_slip_speed"), c("elbow_ft"), c("elbow_fn"));
+            let c = |n: Source| crate::figures::col(rec, n);
+            let (t, v, ft, f_n) = (c(Quantity::Time.into()), c(Source::Contact("elbow", ContactQuantity::SlipSpeed)), c(Source::Contact("elbow", ContactQuantity::Ft)), c(Source::Contact("elbow", ContactQuantity::Fn)));
             let Some(contact) = d.scenario.contacts.first() else { continue };
             // After the start-up second.
             let rows: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= 1.0).collect();

@@ -19,7 +19,7 @@ pub fn aba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qd: &DVector
 fn passes<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64>, tau: &DVector<f64>) {
     let n = model.nv();
     for i in 0..n {
-        let vj = data.s[i].scale(qd[i]);
+        let vj = model.structure.s[i].scale(qd[i]);
         let v = match topo.parent(i) {
             None => vj,
             Some(p) => data.xup[i].apply_motion(&data.v[p]) + vj,
@@ -31,9 +31,9 @@ fn passes<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64
         data.pa[i] = v.cross_force(&inertia.mul_motion(&v));
     }
     for i in (0..n).rev() {
-        let u_vec = data.ia[i].mul_motion(&data.s[i]);
-        let d = data.s[i].dot(&u_vec) + model.jm[i];
-        let u = tau[i] - model.damping_total[i] * qd[i] - data.s[i].dot(&data.pa[i]);
+        let u_vec = data.ia[i].mul_motion(&model.structure.s[i]);
+        let d = model.structure.s[i].dot(&u_vec) + model.jm[i];
+        let u = tau[i] - model.damping_total[i] * qd[i] - model.structure.s[i].dot(&data.pa[i]);
         data.u_vec[i] = u_vec;
         data.d[i] = d;
         data.u[i] = u;
@@ -56,6 +56,6 @@ fn passes<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64
         let a = data.xup[i].apply_motion(&a_parent) + data.c[i];
         let qdd = (data.u[i] - data.u_vec[i].dot_motion(&a)) / data.d[i];
         data.qdd[i] = qdd;
-        data.a[i] = a + data.s[i].scale(qdd);
+        data.a[i] = a + model.structure.s[i].scale(qdd);
     }
 }

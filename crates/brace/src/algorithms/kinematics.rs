@@ -11,7 +11,7 @@ pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
     for (i, joint) in model.joints.iter().enumerate() {
         let xj = joint.joint_transform(q[i]);
         // Most placements are pure translations: then X_J X_tree keeps X_J's rotation.
-        data.xup[i] = if data.placement_is_translation[i] {
+        data.xup[i] = if model.structure.placement_is_translation[i] {
             crate::spatial::Transform { e: xj.e, r: joint.placement.r + xj.r, kind: xj.kind }
         } else {
             // A rotated placement: a general rotation, whatever its kind field says.
@@ -66,7 +66,7 @@ pub fn velocity_kinematics(model: &Model, data: &mut Data, qd: &DVector<f64>) {
 #[inline(always)]
 fn velocities<T: Topology>(topo: T, model: &Model, data: &mut Data, qd: &DVector<f64>) {
     let n = model.nv();
-    let (xup, s) = (&data.xup[..n], &data.s[..n]);
+    let (xup, s) = (&data.xup[..n], &model.structure.s[..n]);
     let (vel, c, a_bias) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
     let qd = &qd.as_slice()[..n];
     // The previous body's velocity and bias acceleration in locals: on a chain, the parent's.

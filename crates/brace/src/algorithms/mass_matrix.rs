@@ -97,7 +97,7 @@ fn crba_world_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data)
             ic[p] = ic[p] + c;
         }
     }
-    if !data.chain {
+    if !model.structure.chain {
         // Branch sparsity: M_ij = 0 unless one body supports the other; only those are written.
         mass.fill(0.0);
     }
@@ -123,7 +123,7 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
 #[inline(always)]
 fn crba_passes_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
-    let (xup, s, ic) = (&data.xup[..n], &data.s[..n], &mut data.ic[..n]);
+    let (xup, s, ic) = (&data.xup[..n], &model.structure.s[..n], &mut data.ic[..n]);
     for i in 0..n {
         ic[i] = model.bodies[i].inertia;
     }
@@ -133,11 +133,11 @@ fn crba_passes_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data
             ic[p] = ic[p] + up;
         }
     }
-    if !data.chain {
+    if !model.structure.chain {
         // Branch sparsity: M_ij = 0 unless one body supports the other; only those are written.
         mass.fill(0.0);
     }
-    let single = &data.s_single[..n];
+    let single = &model.structure.s_single[..n];
     for i in 0..n {
         let mut f = ic[i].mul_motion(&s[i]);
         mass[i * ld + i] = single_dot(&s[i], single[i], &f);

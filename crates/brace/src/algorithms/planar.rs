@@ -12,121 +12,10 @@
 //! `M` is three products per entry. The world poses come from
 //! [`super::forward_kinematics`].
 
-use crate::model::{Data, JointKind, Model, Topology};
+use crate::model::{Data, JointKind, Model, PlanarData, Topology};
+use crate::spatial::planar::{PForce, PInertia, PMotion};
 use crate::spatial::{Mat3, Motion, Vec3};
 use nalgebra::DVector;
-
-/// A planar motion `(w, vx, vy)`: rate about z and the velocity, at the reference point, of the
-/// body-fixed point there.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct PMotion {
-    w: f64,
-    vx: f64,
-    vy: f64,
-}
-
-/// A planar force `(n, fx, fy)`: moment about z at the reference point and the force.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct PForce {
-    n: f64,
-    fx: f64,
-    fy: f64,
-}
-
-/// A planar rigid-body inertia about the reference point: mass, first moment `h = m c`, and the
-/// moment of inertia about z, `I_zz,c + m |c|^2`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct PInertia {
-    m: f64,
-    hx: f64,
-    hy: f64,
-    izz: f64,
-}
-
-impl PMotion {
-    #[inline(always)]
-    fn add_scaled(self, s: &PMotion, k: f64) -> PMotion {
-        PMotion { w: self.w + s.w * k, vx: self.vx + s.vx * k, vy: self.vy + s.vy * k }
-    }
-
-    /// `self x m` (the angular part of the product of two planar motions vanishes).
-    #[inline(always)]
-    fn cross(&self, m: &PMotion) -> PMotion {
-        // w1 z x v2 - w2 z x v1, with z x (x, y) = (-y, x).
-        PMotion { w: 0.0, vx: -self.w * m.vy + m.w * self.vy, vy: self.w * m.vx - m.w * self.vx }
-    }
-
-    /// `self x* f`.
-    #[inline(always)]
-    fn cross_force(&self, f: &PForce) -> PForce {
-        PForce { n: self.vx * f.fy - self.vy * f.fx, fx: -self.w * f.fy, fy: self.w * f.fx }
-    }
-
-    #[inline(always)]
-    fn dot(&self, f: &PForce) -> f64 {
-        self.w * f.n + self.vx * f.fx + self.vy * f.fy
-    }
-}
-
-impl PInertia {
-    #[inline(always)]
-    fn mul(&self, v: &PMotion) -> PForce {
-        PForce {
-            n: self.izz * v.w + self.hx * v.vy - self.hy * v.vx,
-            fx: self.m * v.vx - v.w * self.hy,
-            fy: self.m * v.vy + v.w * self.hx,
-        }
-    }
-
-    #[inline(always)]
-    fn add(self, o: &PInertia) -> PInertia {
-        PInertia { m: self.m + o.m, hx: self.hx + o.hx, hy: self.hy + o.hy, izz: self.izz + o.izz }
-    }
-}
-
-impl PForce {
-    #[inline(always)]
-    fn add(self, o: &PForce) -> PForce {
-        PForce { n: self.n + o.n, fx: self.fx + o.fx, fy: self.fy + o.fy }
-    }
-}
-
-/// Whether the planar paths apply to `model` (see the module doc).
-pub(crate) fn is_planar(model: &Model) -> bool {
-    model.joints.iter().all(|j| {
-        let e = &j.placement.e;
-        let about_z = e[(0, 2)] == 0.0 && e[(1, 2)] == 0.0 && e[(2, 0)] == 0.0 && e[(2, 1)] == 0.0 && e[(2, 2)] == 1.0;
-        let axis_ok = match j.kind {
-            JointKind::Revolute => j.axis.x == 0.0 && j.axis.y == 0.0,
-            JointKind::Prismatic => j.axis.z == 0.0,
-        };
-        about_z && axis_ok
-    })
-}
-
-/// Workspace of the planar paths, one entry per body.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct PlanarData {
-    /// Joint subspaces in world orientation at the reference point.
-    s: Vec<PMotion>,
-    /// Body inertias in world orientation about the reference point.
-    inertia: Vec<PInertia>,
-    /// Body velocities, and accelerations without gravity (with `q-ddot` only in RNEA).
-    v: Vec<PMotion>,
-    a: Vec<PMotion>,
-    /// Body forces, then the forces transmitted by the joints (RNEA).
-    force: Vec<PForce>,
-    /// Composite inertias (CRBA).
-    composite: Vec<PInertia>,
-}
-
-impl PlanarData {
-    pub(crate) fn new(n: usize) -> PlanarData {
-        let m = vec![PMotion::default(); n];
-        let inertia = vec![PInertia::default(); n];
-        PlanarData { s: m.clone(), inertia: inertia.clone(), v: m.clone(), a: m, force: vec![PForce::default(); n], composite: inertia }
-    }
-}
 
 /// World poses of every body into `data.o_rot`, `data.o_pos` (what [`super::forward_kinematics`]
 /// computes, without the 3x3 joint transforms): a rotation about z is a unit complex number,
@@ -266,12 +155,12 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
     let pd = &mut data.planar_data;
     let parents = &model.parents[..n];
-    if !data.chain {
+    if !model.structure.chain {
         mass.fill(0.0);
     }
     // Composite inertias add without transforms (world orientation, one reference point). Body
     // i + 1's passes to i in a local when i is its parent; other children add into the array.
-    if data.chain {
+    if model.structure.chain {
         // The same sums with the support of body i known to be 0..=i: no test per entry.
         let mut composite = PInertia::default();
         for i in (0..n).rev() {

@@ -45,7 +45,7 @@ fn passes<T: Topology>(
     with_gravity: bool,
     out: &mut [f64],
 ) {
-    let (xup, s, single) = (&data.xup[..n], &data.s[..n], &data.s_single[..n]);
+    let (xup, s, single) = (&data.xup[..n], &model.structure.s[..n], &model.structure.s_single[..n]);
     let bodies = &model.bodies[..n];
     let a0 = if with_gravity { Motion::new(Default::default(), -model.gravity) } else { Motion::ZERO };
     // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.

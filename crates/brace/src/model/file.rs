@@ -1,4 +1,4 @@
-//! The TOML robot file (docs/robot-file.md) and the dispatch by file type.
+//! The TOML robot file (docs/robot-file.md), and the checks it shares with URDF files.
 
 use super::{Body, Joint, JointKind, Model, ModelError, Motor, Point};
 use crate::spatial::{rpy, Inertia, Mat3, Transform, Vec3};
@@ -59,49 +59,6 @@ pub(super) struct PointFile {
     pub name: String,
     pub link: String,
     pub xyz: [f64; 3],
-}
-
-/// Load a robot from a `.toml` robot file or a `.urdf` (with its optional sidecar
-/// `NAME.sidecar.toml` beside it).
-pub fn load_robot(path: &Path) -> Result<Model, ModelError> {
-    load_robot_with_sidecar(path, None)
-}
-
-/// [`load_robot`], with a URDF's sidecar read from `sidecar` instead of beside the URDF (for
-/// robot files in read-only places, such as installed packages).
-pub fn load_robot_with_sidecar(path: &Path, sidecar: Option<&Path>) -> Result<Model, ModelError> {
-    let label = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ModelError::Io { path: label.clone(), reason: e.to_string() })?;
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("urdf") | Some("xml") => {
-            let beside = path.with_extension("sidecar.toml");
-            let sidecar_path = match sidecar {
-                Some(p) => Some(p.to_path_buf()),
-                None => beside.exists().then_some(beside),
-            };
-            let sidecar = match sidecar_path {
-                Some(sidecar_path) => {
-                    let s = std::fs::read_to_string(&sidecar_path).map_err(|e| ModelError::Io {
-                        path: sidecar_path.display().to_string(),
-                        reason: e.to_string(),
-                    })?;
-                    Some(super::urdf::parse_sidecar(&sidecar_path.display().to_string(), &s)?)
-                }
-                None => None,
-            };
-            super::urdf::parse_urdf(&label, &text, sidecar.as_ref())
-        }
-        Some("toml") if sidecar.is_some() => Err(ModelError::Parse {
-            path: label,
-            reason: "a sidecar completes a URDF; a TOML robot file says everything itself".into(),
-        }),
-        Some("toml") => parse_robot_toml(&label, &text),
-        _ => Err(ModelError::Parse {
-            path: label,
-            reason: "unknown robot file type: use a .toml robot file or a .urdf".into(),
-        }),
-    }
 }
 
 pub(super) fn joint_kind(path: &str, field: &str, kind: &str) -> Result<JointKind, ModelError> {

@@ -6,15 +6,21 @@
 //! The body frame is the joint frame moved by the joint: at `q_i = 0` it is placed in the
 //! parent's frame by the joint's fixed `placement`.
 
+mod data;
 mod file;
+mod load;
 mod lock;
 mod urdf;
 
-pub use file::{load_robot, load_robot_with_sidecar, parse_robot_toml};
+pub use data::Data;
+pub(crate) use data::PlanarData;
+
+pub use file::parse_robot_toml;
+pub use load::{load_robot, load_robot_with_sidecar};
 pub use urdf::{parse_sidecar, parse_urdf, MimicPolicy, Sidecar};
 
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, RotKind, Transform, Vec3};
-use nalgebra::{DMatrix, DVector, Matrix3xX};
+use crate::spatial::{Inertia, Mat3, Motion, RotKind, Transform, Vec3};
+use nalgebra::DVector;
 use thiserror::Error;
 
 /// Errors of reading or validating a robot. Messages name the file, the field and the fix.
@@ -37,10 +43,10 @@ pub(crate) trait Topology: Copy {
 }
 
 /// `$body` with `$topo` the model's [`Topology`]: [`Chain`] on a chain (so the body compiles to
-/// the chain's loops), else [`Tree`] over the parent array. `$data.chain` says which.
+/// the chain's loops), else [`Tree`] over the parent array. [`Model::is_chain`] says which.
 macro_rules! on_topology {
     ($model:expr, $data:expr, |$topo:ident| $body:expr) => {
-        if $data.chain {
+        if $model.structure.chain {
             let $topo = $crate::model::Chain;
             $body
         } else {
@@ -236,6 +242,66 @@ pub struct Model {
     pub damping_total: DVector<f64>,
     /// Per joint, the motor's constants as the step loop uses them (derived from `motors`).
     pub(crate) drives: Vec<Drive>,
+    /// What the algorithms precompute from the joints and the tree (derived at assembly).
+    pub(crate) structure: Structure,
+}
+
+/// What depends only on the joints and the tree, precomputed once for the algorithms: the fast
+/// paths that apply and the joints' motion subspaces. Derived by [`Model::assemble`]; a model
+/// whose `joints` or `parents` are edited in place needs [`Model::refresh`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub(crate) struct Structure {
+    /// The tree is a serial chain: every entry of `M` is then written, none zeroed.
+    pub chain: bool,
+    /// Per joint, whether its placement has no rotation (a fast path of forward kinematics).
+    pub placement_is_translation: Vec<bool>,
+    /// CRBA works in world coordinates: some joint transform is a general rotation (a rotated
+    /// placement or an axis off the coordinate axes), where chains of transforms cost more than
+    /// the world form's independent products.
+    pub crba_in_world: bool,
+    /// The chain is planar: every body turning about the world z axis or sliding in the x-y
+    /// plane (`algorithms/planar.rs`).
+    pub planar: bool,
+    /// Motion subspaces `S_i` (body coordinates).
+    pub s: Vec<Motion>,
+    /// Where a subspace is `sign * e_k` (a joint along a coordinate axis): `(k, sign)`, `k` in
+    /// 0..6 over `(w, v)`. Then `S . f` is one coordinate of `f`.
+    pub s_single: Vec<Option<(usize, f64)>>,
+}
+
+impl Structure {
+    fn of(joints: &[Joint], parents: &[Option<usize>]) -> Structure {
+        Structure {
+            chain: parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1)),
+            placement_is_translation: joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
+            crba_in_world: joints.iter().any(|j| j.placement.e != Mat3::identity() || j.joint_transform(0.0).kind == RotKind::General),
+            planar: joints.iter().all(is_planar_joint),
+            s: joints.iter().map(|j| j.subspace()).collect(),
+            s_single: joints.iter().map(|j| single_coordinate(&j.subspace())).collect(),
+        }
+    }
+}
+
+/// Whether a joint keeps the planar paths (see `algorithms/planar.rs`): its placement a rotation
+/// about z at most, a revolute axis along z, a prismatic axis in the x-y plane.
+fn is_planar_joint(j: &Joint) -> bool {
+    let e = &j.placement.e;
+    let about_z = e[(0, 2)] == 0.0 && e[(1, 2)] == 0.0 && e[(2, 0)] == 0.0 && e[(2, 1)] == 0.0 && e[(2, 2)] == 1.0;
+    let axis_ok = match j.kind {
+        JointKind::Revolute => j.axis.x == 0.0 && j.axis.y == 0.0,
+        JointKind::Prismatic => j.axis.z == 0.0,
+    };
+    about_z && axis_ok
+}
+
+/// `Some((k, sign))` when `s = sign * e_k` over the six coordinates `(w, v)`.
+fn single_coordinate(s: &Motion) -> Option<(usize, f64)> {
+    let c = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z];
+    let nonzero: Vec<usize> = (0..6).filter(|&k| c[k] != 0.0).collect();
+    match nonzero[..] {
+        [k] if c[k].abs() == 1.0 => Some((k, c[k])),
+        _ => None,
+    }
 }
 
 /// A motor's constants in the form the step loop uses them.
@@ -379,7 +445,8 @@ impl Model {
                 ..Default::default()
             })
             .collect();
-        Ok(Model { name, bodies, joints, parents, joint_info, locked: Vec::new(), warnings: Vec::new(), motors, gravity, points, jm, damping_total, drives })
+        let structure = Structure::of(&joints, &parents);
+        Ok(Model { name, bodies, joints, parents, joint_info, locked: Vec::new(), warnings: Vec::new(), motors, gravity, points, jm, damping_total, drives, structure })
     }
 
     /// Number of joints (degrees of freedom).
@@ -390,7 +457,20 @@ impl Model {
 
     /// Whether the tree is a serial chain (`lambda(i) = i - 1`).
     pub fn is_chain(&self) -> bool {
-        self.parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1))
+        self.structure.chain
+    }
+
+    /// Whether the chain is planar: every body turns about the world z axis or slides in the x-y
+    /// plane. CRBA, the bias, RNEA and the kinematics then run on three-coordinate planar vectors
+    /// (`algorithms/planar.rs`), with exactly the spatial algorithms' results.
+    pub fn is_planar(&self) -> bool {
+        self.structure.planar
+    }
+
+    /// Derive again what the algorithms precompute from `joints` and `parents`, after editing
+    /// them in place (the constructors do it; [`Data::new`] reads it).
+    pub fn refresh(&mut self) {
+        self.structure = Structure::of(&self.joints, &self.parents);
     }
 
     /// Whether body `j` supports body `i` (is `i` or one of its ancestors).
@@ -529,123 +609,4 @@ fn validate_motor(m: &Motor) -> Result<(), (String, String)> {
         pos(v, "current_limit")?;
     }
     Ok(())
-}
-
-/// `Some((k, sign))` when `s = sign * e_k` over the six coordinates `(w, v)`.
-fn single_coordinate(s: &Motion) -> Option<(usize, f64)> {
-    let c = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z];
-    let nonzero: Vec<usize> = (0..6).filter(|&k| c[k] != 0.0).collect();
-    match nonzero[..] {
-        [k] if c[k].abs() == 1.0 => Some((k, c[k])),
-        _ => None,
-    }
-}
-
-/// Preallocated workspace of the algorithms. Nothing allocates after [`Data::new`].
-#[derive(Clone, Debug)]
-pub struct Data {
-    /// Whether the model is a serial chain: every entry of `M` is then written, none zeroed.
-    pub(crate) chain: bool,
-    /// Whether each joint's placement has no rotation (a fast path of forward kinematics).
-    pub placement_is_translation: Vec<bool>,
-    /// Whether CRBA works in world coordinates: some joint transform is a general rotation (a
-    /// rotated placement or an axis off the coordinate axes), where chains of transforms cost
-    /// more than the world form's independent products.
-    pub crba_in_world: bool,
-    /// Whether the planar paths run: the chain is planar (every body turning about the world z
-    /// axis or sliding in the x-y plane) and [`Data::use_spatial_path`] was not called. CRBA, the
-    /// bias, RNEA and the kinematics then run on three-coordinate planar vectors
-    /// (`algorithms/planar.rs`), with exactly the spatial algorithms' results.
-    pub(crate) planar: bool,
-    pub(crate) planar_data: crate::algorithms::planar::PlanarData,
-    /// Parent-to-body transforms `X_up`.
-    pub xup: Vec<Transform>,
-    /// Body rotation in the world (columns: body axes in world coordinates).
-    pub o_rot: Vec<Mat3>,
-    /// Body origin in the world.
-    pub o_pos: Vec<Vec3>,
-    /// Motion subspaces (body coordinates).
-    pub s: Vec<Motion>,
-    /// Where a subspace is `sign * e_k` (a joint along a coordinate axis): `(k, sign)`, `k` in
-    /// 0..6 over `(w, v)`. Then `S . f` is one coordinate of `f`.
-    pub s_single: Vec<Option<(usize, f64)>>,
-    /// Motion subspaces in world coordinates (CRBA).
-    pub s_world: Vec<Motion>,
-    /// Body velocities (body coordinates).
-    pub v: Vec<Motion>,
-    /// Body accelerations (body coordinates).
-    pub a: Vec<Motion>,
-    /// Velocity-product accelerations `c_i = v_i x S_i qd_i`.
-    pub c: Vec<Motion>,
-    /// Body bias accelerations with `qdd = 0` and no gravity (for J-dot q-dot).
-    pub a_bias: Vec<Motion>,
-    /// Body forces.
-    pub f: Vec<Force>,
-    /// Composite rigid-body inertias (CRBA).
-    pub ic: Vec<Inertia>,
-    /// Articulated-body inertias and bias forces (ABA).
-    pub ia: Vec<ArticulatedInertia>,
-    pub pa: Vec<Force>,
-    pub u_vec: Vec<Force>,
-    pub d: Vec<f64>,
-    pub u: Vec<f64>,
-    /// Joint torques of the last inverse dynamics.
-    pub tau: DVector<f64>,
-    /// Joint accelerations of the last forward dynamics.
-    pub qdd: DVector<f64>,
-    /// Mass matrix of the last mass-matrix algorithm.
-    pub mass: DMatrix<f64>,
-    /// Scratch vector of length n.
-    pub tmp: DVector<f64>,
-    /// World-frame linear Jacobian of a point.
-    pub jac: Matrix3xX<f64>,
-}
-
-impl Data {
-    /// Whether this workspace runs the planar paths (see the `planar` field).
-    pub fn is_planar(&self) -> bool {
-        self.planar
-    }
-
-    /// Run the spatial algorithms even on a planar chain (for cross-checks and benchmarks).
-    pub fn use_spatial_path(&mut self) {
-        self.planar = false;
-    }
-
-    pub fn new(model: &Model) -> Data {
-        let n = model.nv();
-        Data {
-            chain: model.is_chain(),
-            // From the matrices, not the kinds: the fields are public and could be edited.
-            placement_is_translation: model.joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
-            crba_in_world: model
-                .joints
-                .iter()
-                .any(|j| j.placement.e != Mat3::identity() || j.joint_transform(0.0).kind == RotKind::General),
-            xup: vec![Transform::IDENTITY; n],
-            o_rot: vec![Mat3::identity(); n],
-            o_pos: vec![Vec3::zeros(); n],
-            s: model.joints.iter().map(|j| j.subspace()).collect(),
-            s_world: vec![Motion::ZERO; n],
-            planar: crate::algorithms::planar::is_planar(model),
-            planar_data: crate::algorithms::planar::PlanarData::new(n),
-            s_single: model.joints.iter().map(|j| single_coordinate(&j.subspace())).collect(),
-            v: vec![Motion::ZERO; n],
-            a: vec![Motion::ZERO; n],
-            c: vec![Motion::ZERO; n],
-            a_bias: vec![Motion::ZERO; n],
-            f: vec![Force::ZERO; n],
-            ic: vec![Inertia::ZERO; n],
-            ia: vec![ArticulatedInertia::default(); n],
-            pa: vec![Force::ZERO; n],
-            u_vec: vec![Force::ZERO; n],
-            d: vec![0.0; n],
-            u: vec![0.0; n],
-            tau: DVector::zeros(n),
-            qdd: DVector::zeros(n),
-            mass: DMatrix::zeros(n, n),
-            tmp: DVector::zeros(n),
-            jac: Matrix3xX::zeros(n),
-        }
-    }
 }

@@ -2,14 +2,16 @@
 //! or adaptive Dormand-Prince, with contact events located (not stepped over), impacts,
 //! projection onto the constraints, and a recorder at a fixed output rate.
 //!
-//! The state vector is `[q, q-dot, i, W, E, copper, gear, joint, friction, normal, ex, ex^2, ey,
-//! ey^2, (slip, f_n) per contact]`: the integrals of paper Eq (35)-(36) and of every term of the energy balances ride
-//! along with the dynamics, so they are as accurate as the integrator.
+//! The state and the recorded quantities are defined once, in [`quantity`]: [`Layout`] places
+//! `(q, q-dot, i)` and the quadratures in the state vector, [`Quantity`] names every recorded
+//! series and [`Columns`] gives each its column and header.
 
 pub mod integrator;
+pub mod quantity;
 mod recorder;
 
 pub use integrator::Integrator;
+pub use quantity::{Axis, Columns, ContactQuantity, EnergyJump, Layout, Quantity};
 pub use recorder::Recorder;
 
 use crate::algorithms::{
@@ -24,68 +26,6 @@ use crate::spatial::Vec3;
 use integrator::{error_norm, Rhs, Stages};
 use nalgebra::DVector;
 use serde::Serialize;
-
-/// Offsets of the quadratures in the state vector.
-#[derive(Clone, Copy, Debug)]
-pub struct Layout {
-    pub n: usize,
-    /// Number of contacts.
-    pub k: usize,
-    /// An external wrench acts (the hand force): one more quadrature, its work, at the end.
-    pub external: bool,
-}
-
-impl Layout {
-    pub fn q(&self) -> std::ops::Range<usize> {
-        0..self.n
-    }
-    pub fn qd(&self) -> std::ops::Range<usize> {
-        self.n..2 * self.n
-    }
-    pub fn i(&self) -> std::ops::Range<usize> {
-        2 * self.n..3 * self.n
-    }
-    /// Link work `W_i`, Eq (35).
-    pub fn work(&self) -> std::ops::Range<usize> {
-        3 * self.n..4 * self.n
-    }
-    /// Electrical energy `E_i`, Eq (36).
-    pub fn electrical(&self) -> std::ops::Range<usize> {
-        4 * self.n..5 * self.n
-    }
-    pub fn copper(&self) -> usize {
-        5 * self.n
-    }
-    pub fn gear_loss(&self) -> usize {
-        5 * self.n + 1
-    }
-    pub fn joint_loss(&self) -> usize {
-        5 * self.n + 2
-    }
-    /// Work of the friction forces (<= 0).
-    pub fn friction_work(&self) -> usize {
-        5 * self.n + 3
-    }
-    /// Work of the normal forces (only through drift).
-    pub fn normal_work(&self) -> usize {
-        5 * self.n + 4
-    }
-    /// Integrals of e_x, e_x^2, e_y, e_y^2.
-    pub fn tracking(&self) -> usize {
-        5 * self.n + 5
-    }
-    /// Per contact: sliding distance (m) and the integral of f_n (N s).
-    pub fn contact(&self, c: usize) -> usize {
-        5 * self.n + 9 + 2 * c
-    }
-    /// Work of the external wrench (J), when there is one.
-    pub fn external_work(&self) -> usize {
-        5 * self.n + 9 + 2 * self.k
-    }
-    pub fn len(&self) -> usize {
-        5 * self.n + 9 + 2 * self.k + usize::from(self.external)
-    }
-}
 
 /// Options of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
@@ -216,9 +156,9 @@ impl<'a, C: Controller> System<'a, C> {
 
     fn split(&mut self, y: &DVector<f64>) {
         let l = self.layout;
-        self.q.copy_from(&y.rows_range(l.q()));
-        self.qd.copy_from(&y.rows_range(l.qd()));
-        self.i.copy_from(&y.rows_range(l.i()));
+        self.q.copy_from(&y.rows_range(l.q_range()));
+        self.qd.copy_from(&y.rows_range(l.qd_range()));
+        self.i.copy_from(&y.rows_range(l.current_range()));
     }
 
     /// Kinetic energies of links and rotors, potential energy and magnetic energy at `y`.
@@ -305,19 +245,19 @@ impl<C: Controller> Rhs for System<'_, C> {
         let cd = &self.cd;
         let (mut copper, mut gear, mut joint) = (0.0, 0.0, 0.0);
         for k in 0..n {
-            dy[k] = self.qd[k];
-            dy[n + k] = cd.qdd[k];
-            dy[2 * n + k] = cd.di[k];
-            dy[3 * n + k] = cd.tau[k] * self.qd[k];
+            dy[l.q(k)] = self.qd[k];
+            dy[l.qd(k)] = cd.qdd[k];
+            dy[l.current(k)] = cd.di[k];
+            dy[l.work(k)] = cd.tau[k] * self.qd[k];
             let qd2 = self.qd[k] * self.qd[k];
             joint += model.joints[k].damping * qd2;
             match &model.motors[k] {
                 Some(m) => {
-                    dy[4 * n + k] = self.u[k] * cd.current[k];
+                    dy[l.electrical(k)] = self.u[k] * cd.current[k];
                     copper += m.resistance * cd.current[k] * cd.current[k];
                     gear += m.dm() * qd2;
                 }
-                None => dy[4 * n + k] = 0.0,
+                None => dy[l.electrical(k)] = 0.0,
             }
         }
         dy[l.copper()] = copper;
@@ -330,24 +270,20 @@ impl<C: Controller> Rhs for System<'_, C> {
         }
         for (c, st) in cd.contacts.iter().enumerate() {
             let (slip, fnv) = if st.closed { (st.slip_speed, st.f_n) } else { (0.0, 0.0) };
-            dy[l.contact(c)] = slip;
-            dy[l.contact(c) + 1] = fnv;
+            dy[l.slip_distance(c)] = slip;
+            dy[l.fn_integral(c)] = fnv;
         }
-        let tr = l.tracking();
-        match (self.hand, self.controller.hand_target(t)) {
+        let (ex, ey) = match (self.hand, self.controller.hand_target(t)) {
             (Some((body, p)), Some(target)) => {
                 let e = target - point_position(&self.data, body, &p);
-                dy[tr] = e.x;
-                dy[tr + 1] = e.x * e.x;
-                dy[tr + 2] = e.y;
-                dy[tr + 3] = e.y * e.y;
+                (e.x, e.y)
             }
-            _ => {
-                for k in 0..4 {
-                    dy[tr + k] = 0.0;
-                }
-            }
-        }
+            _ => (0.0, 0.0),
+        };
+        dy[l.int_ex()] = ex;
+        dy[l.int_ex2()] = ex * ex;
+        dy[l.int_ey()] = ey;
+        dy[l.int_ey2()] = ey * ey;
         Ok(())
     }
 }
@@ -377,14 +313,13 @@ pub fn simulate<C: Controller>(
     i0: &DVector<f64>,
     recorder: &mut Recorder,
 ) -> Result<(DVector<f64>, RunStats), SimError> {
-    let columns = recorder::columns(sys);
-    let n_out = check_options(opts, columns.len())?;
+    let n_out = check_options(opts, Columns::new(sys.layout, sys.model.points.len()).len())?;
     let l = sys.layout;
     let dim = l.len();
     let mut y = DVector::zeros(dim);
-    y.rows_range_mut(l.q()).copy_from(q0);
-    y.rows_range_mut(l.qd()).copy_from(qd0);
-    y.rows_range_mut(l.i()).copy_from(i0);
+    y.rows_range_mut(l.q_range()).copy_from(q0);
+    y.rows_range_mut(l.qd_range()).copy_from(qd0);
+    y.rows_range_mut(l.current_range()).copy_from(i0);
     let mut stats = RunStats { pulling_time: vec![0.0; sys.contacts.len()], ..Default::default() };
     let mut run = Runner::new(dim, sys.contacts.len());
     let mut t = 0.0;
@@ -403,7 +338,7 @@ pub fn simulate<C: Controller>(
     sys.events(&mut run.g_prev);
     track_gap(sys, &mut stats);
     let mut next_out = 0usize;
-    recorder.start(columns, n_out + 1);
+    recorder.start(sys, n_out + 1);
     let mut h = match opts.integrator {
         Integrator::Rk4 { step } => step,
         Integrator::DormandPrince { max_step, .. } => max_step.min(1e-3),
@@ -423,7 +358,7 @@ pub fn simulate<C: Controller>(
             }
             Integrator::DormandPrince { rtol, atol, max_step, max_steps } => {
                 if (stats.steps + stats.rejected) as u64 >= max_steps {
-                    let q = y.rows_range(l.q()).iter().copied().collect();
+                    let q = y.rows_range(l.q_range()).iter().copied().collect();
                     return Err(SimError::StepBudget { t, h: h_try, duration: t_end, budget: max_steps, steps: stats.steps, rejected: stats.rejected, q });
                 }
                 run.stages.dopri(sys, t, &y, h_try, &mut y_new).map_err(|e| dyn_err(sys, t, &y, e))?;
@@ -434,7 +369,7 @@ pub fn simulate<C: Controller>(
                     stats.rejected += 1;
                     h = h_try * factor.min(1.0);
                     if h < h_floor {
-                        let q = y.rows_range(l.q()).iter().copied().collect();
+                        let q = y.rows_range(l.q_range()).iter().copied().collect();
                         return Err(SimError::StepTooSmall { t, h, floor: h_floor, scale, duration: t_end, steps: stats.steps, rejected: stats.rejected, q });
                     }
                     // k[0] is still f(t, y): restore the evaluation state for the next attempt.
@@ -453,7 +388,7 @@ pub fn simulate<C: Controller>(
             }
         }
         if !y_new.iter().all(|x| x.is_finite()) {
-            return Err(SimError::NotFinite { t: t + h_try, q: y_new.rows_range(l.q()).iter().copied().collect() });
+            return Err(SimError::NotFinite { t: t + h_try, q: y_new.rows_range(l.q_range()).iter().copied().collect() });
         }
         sys.events(&mut run.g_new);
         let (step_h, fired) = if first_crossing(&sys.modes, &run.g_prev, &run.g_new).is_some() {
@@ -469,7 +404,7 @@ pub fn simulate<C: Controller>(
         // The workspace holds the step's end: the controller's status there.
         let status = sys.controller.status();
         if status.stop {
-            let q = y_new.rows_range(l.q()).iter().copied().collect();
+            let q = y_new.rows_range(l.q_range()).iter().copied().collect();
             return Err(SimError::IkStop { t: t_step, shortfall: status.shortfall, sigma_min: status.sigma_min, q });
         }
         // Slipping contacts follow the sliding velocity from step to step: the slip-to-stick event
@@ -673,8 +608,8 @@ fn dyn_err<C: Controller>(sys: &System<'_, C>, t: f64, y: &DVector<f64>, e: Dyna
     let l = sys.layout;
     SimError::Dynamics {
         t,
-        q: y.rows_range(l.q()).iter().copied().collect(),
-        qd: y.rows_range(l.qd()).iter().copied().collect(),
+        q: y.rows_range(l.q_range()).iter().copied().collect(),
+        qd: y.rows_range(l.qd_range()).iter().copied().collect(),
         source: e,
     }
 }
@@ -801,7 +736,7 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
         if before == Mode::Bilateral {
             return Err(SimError::Contact {
                 t,
-                q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                q: y.rows_range(sys.layout.q_range()).iter().copied().collect(),
                 what: format!(
                     "contact `{name}` reached the edge of its rectangle at {:?}: the paper's bilateral law holds the point on the surface and cannot let it go past the edge; use law = \"coulomb\" (the contact opens at the edge), a larger half_size, or a plane",
                     [r.x, r.y, r.z]
@@ -830,7 +765,7 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
                     // table top: not a touchdown on its face.
                     return Err(SimError::Contact {
                         t,
-                        q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                        q: y.rows_range(sys.layout.q_range()).iter().copied().collect(),
                         what: format!(
                             "contact `{name}` moved back under the edge of its rectangle from below (gap {:.3e} m): the table top has no underside or rim to touch",
                             st.gap
@@ -862,7 +797,7 @@ fn handle_event<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64
         if st.normal.dot(&st.acceleration) < -1e-9 {
             return Err(SimError::Contact {
                 t,
-                q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+                q: y.rows_range(sys.layout.q_range()).iter().copied().collect(),
                 what: format!("contact `{name}`: f_n reached zero but the open point accelerates into the surface"),
             });
         }
@@ -933,7 +868,7 @@ fn stop_residual_slip<C: Controller>(sys: &mut System<'_, C>, t: f64, y: &mut DV
     let dq = &sys.cd.qdd;
     let (mut link, mut rotor) = (0.0, 0.0);
     for i in 0..l.n {
-        y[l.n + i] += dq[i];
+        y[l.qd(i)] += dq[i];
         rotor += 0.5 * model.jm[i] * dq[i] * dq[i];
         for k in 0..l.n {
             link += 0.5 * dq[i] * (sys.cd.mass[(i, k)] - if i == k { model.jm[i] } else { 0.0 }) * dq[k];
@@ -949,7 +884,7 @@ fn stop_residual_slip<C: Controller>(sys: &mut System<'_, C>, t: f64, y: &mut DV
 /// consistent: the Painleve paradox, reported).
 #[allow(clippy::too_many_arguments)]
 fn enter_slip<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: &mut DVector<f64>, c: usize, dir: Vec3, stats: &mut RunStats) -> Result<(), SimError> {
-    let q_of = |y: &DVector<f64>, sys: &System<'_, C>| y.rows_range(sys.layout.q()).iter().copied().collect::<Vec<_>>();
+    let q_of = |y: &DVector<f64>, sys: &System<'_, C>| y.rows_range(sys.layout.q_range()).iter().copied().collect::<Vec<_>>();
     let name = sys.contacts[c].name.clone();
     sys.modes[c] = Mode::Slip { dir };
     if let Err(e) = run.eval(sys, t, y, stats) {
@@ -1065,7 +1000,7 @@ fn open_or_painleve<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t:
     if st.normal.dot(&st.acceleration) < -1e-9 * (1.0 + st.acceleration.norm()) {
         return Err(SimError::Contact {
             t,
-            q: y.rows_range(sys.layout.q()).iter().copied().collect(),
+            q: y.rows_range(sys.layout.q_range()).iter().copied().collect(),
             what: format!(
                 "contact `{}`: no consistent contact mode (Painleve paradox): sliding along {:?} needs the surface to pull (f_n < 0), yet the free point accelerates into it; mu = {} is too large for this configuration",
                 sys.contacts[c].name,
@@ -1103,7 +1038,7 @@ fn impact<C: Controller>(sys: &mut System<'_, C>, run: &mut Runner, t: f64, y: &
         apply(sys, false)?;
     }
     for k in 0..l.n {
-        y[l.n + k] += sys.cd.qdd[k];
+        y[l.qd(k)] += sys.cd.qdd[k];
     }
     let e1 = sys.energies(y);
     sys.jumps.impact_link += e1.link_kinetic - e0.link_kinetic;
@@ -1125,14 +1060,14 @@ fn project<C: Controller>(sys: &mut System<'_, C>, t: f64, y: &mut DVector<f64>,
         position_correction(model, &mut sys.data, &mut sys.cd, sys.contacts, &sys.modes, &sys.q, &sys.qd)
             .map_err(|e| SimError::Dynamics { t, q: sys.q.iter().copied().collect(), qd: sys.qd.iter().copied().collect(), source: e })?;
         for k in 0..l.n {
-            y[k] += sys.cd.qdd[k];
+            y[l.q(k)] += sys.cd.qdd[k];
         }
     }
     sys.split(y);
     velocity_impulse(model, &mut sys.data, &mut sys.cd, sys.contacts, &sys.modes, &sys.q, &sys.qd, true)
         .map_err(|e| SimError::Dynamics { t, q: sys.q.iter().copied().collect(), qd: sys.qd.iter().copied().collect(), source: e })?;
     for k in 0..l.n {
-        y[l.n + k] += sys.cd.qdd[k];
+        y[l.qd(k)] += sys.cd.qdd[k];
     }
     let e1 = sys.energies(y);
     sys.jumps.projection_link += e1.link_kinetic - e0.link_kinetic;

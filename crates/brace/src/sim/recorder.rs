@@ -1,18 +1,29 @@
-//! The recorder: one row per output time, preallocated, so recording allocates nothing.
+//! The recorder: one row per output time, preallocated, so recording allocates nothing. Each
+//! row's entries are placed by [`Columns::index`], the one definition of the columns.
 
+use super::quantity::{Axis, Columns, ContactQuantity, EnergyJump, Quantity};
 use super::System;
 use crate::algorithms::point_position;
 use crate::control::Controller;
 use nalgebra::DVector;
 
-/// Time series of a run: `columns` names, `data` row-major.
+/// Time series of a run: `columns` names, `data` row-major; `layout` places each [`Quantity`].
 #[derive(Clone, Debug, Default)]
 pub struct Recorder {
+    /// Header of each column, as in timeseries.csv.
     pub columns: Vec<String>,
+    /// The values, row-major: row `r`, column `c` at `r * columns.len() + c`.
     pub data: Vec<f64>,
+    /// Which quantity each column holds.
+    pub layout: Columns,
+    /// Names of the contacts, in the order of [`Quantity::Contact`].
+    pub contact_names: Vec<String>,
+    /// Names of the model's points, in the order of [`Quantity::Point`].
+    pub point_names: Vec<String>,
 }
 
 impl Recorder {
+    /// An empty recorder; [`crate::sim::simulate`] sets its columns.
     pub fn new() -> Self {
         Recorder::default()
     }
@@ -22,104 +33,131 @@ impl Recorder {
         if self.columns.is_empty() { 0 } else { self.data.len() / self.columns.len() }
     }
 
+    /// Whether no row was recorded.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Index of a named column.
+    /// Number of joints recorded.
+    pub fn joints(&self) -> usize {
+        self.layout.n
+    }
+
+    /// The column of a quantity, if this recording has it.
+    pub fn index(&self, q: Quantity) -> Option<usize> {
+        self.layout.index(q)
+    }
+
+    /// The value of quantity `q` at row `row` (NaN if not recorded).
+    pub fn value(&self, row: usize, q: Quantity) -> f64 {
+        self.index(q).map_or(f64::NAN, |c| self.data[row * self.columns.len() + c])
+    }
+
+    /// One quantity's series (allocates: for analysis after the run); empty if not recorded.
+    pub fn series(&self, q: Quantity) -> Vec<f64> {
+        match self.index(q) {
+            Some(k) => self.data.iter().skip(k).step_by(self.columns.len()).copied().collect(),
+            None => vec![],
+        }
+    }
+
+    /// Index of the contact named `name` (for [`Quantity::Contact`]).
+    pub fn contact(&self, name: &str) -> Option<usize> {
+        self.contact_names.iter().position(|c| c == name)
+    }
+
+    /// Index of the model's point named `name` (for [`Quantity::Point`]).
+    pub fn point(&self, name: &str) -> Option<usize> {
+        self.point_names.iter().position(|c| c == name)
+    }
+
+    /// The series of contact `name`'s quantity `cq`; empty if there is no such contact.
+    pub fn contact_series(&self, name: &str, cq: ContactQuantity) -> Vec<f64> {
+        self.contact(name).map_or_else(Vec::new, |c| self.series(Quantity::Contact(c, cq)))
+    }
+
+    /// The series of point `name`'s world coordinate `axis`; empty if there is no such point.
+    pub fn point_series(&self, name: &str, axis: Axis) -> Vec<f64> {
+        self.point(name).map_or_else(Vec::new, |p| self.series(Quantity::Point(p, axis)))
+    }
+
+    /// Index of the column headed `name` (for users naming columns as timeseries.csv does).
     pub fn column_index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)
     }
 
-    /// One column as a vector (allocates: for analysis after the run).
+    /// The column headed `name` as a vector (allocates: for analysis after the run).
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let k = self.column_index(name)?;
         let w = self.columns.len();
         Some(self.data.iter().skip(k).step_by(w).copied().collect())
     }
 
-    /// Start a run of `rows` rows of these columns (checked against the recorder's bound by the
-    /// caller).
-    pub(super) fn start(&mut self, columns: Vec<String>, rows: usize) {
-        self.columns = columns;
-        self.data.clear();
+    /// Start a run of `rows` rows of the columns of `sys` (checked against the recorder's bound
+    /// by the caller).
+    pub(super) fn start<C: Controller>(&mut self, sys: &System<'_, C>, rows: usize) {
+        *self = Recorder::with_columns(sys);
         self.data.reserve(rows * self.columns.len());
     }
-}
 
-/// The column names of a run of `sys`.
-pub(super) fn columns<C: Controller>(sys: &System<'_, C>) -> Vec<String> {
-    let m = sys.model;
-    let n = m.nv();
-    let mut cols = vec!["t".to_string()];
-    for (prefix, _) in [("q", 0), ("qd", 0), ("qdd", 0), ("i", 0), ("v", 0), ("tau", 0)] {
-        for k in 0..n {
-            cols.push(format!("{prefix}{}", k + 1));
-        }
+    /// The (empty) recorder of a run of `sys`.
+    pub(super) fn with_columns<C: Controller>(sys: &System<'_, C>) -> Recorder {
+        let layout = Columns::new(sys.layout, sys.model.points.len());
+        let contact_names: Vec<String> = sys.contacts.iter().map(|c| c.name.clone()).collect();
+        let point_names: Vec<String> = sys.model.points.iter().map(|p| p.name.clone()).collect();
+        let columns = layout.headers(&contact_names, &point_names);
+        Recorder { columns, data: vec![], layout, contact_names, point_names }
     }
-    for c in sys.contacts {
-        for s in ["fn", "ft", "ft_x", "ft_y", "ft_z", "contact_x", "contact_y", "contact_z", "gap", "slip_speed", "mode"] {
-            cols.push(format!("{}_{s}", c.name));
-        }
-    }
-    for p in &m.points {
-        for s in ["x", "y", "z"] {
-            cols.push(format!("{}_{s}", p.name));
-        }
-    }
-    for s in ["hand_xd", "hand_yd", "ex", "ey", "ik_clamped", "ik_shortfall"] {
-        cols.push(s.to_string());
-    }
-    // The quadratures, so that any interval's integrals are differences of two rows.
-    for k in 0..n {
-        cols.push(format!("W{}", k + 1));
-    }
-    for k in 0..n {
-        cols.push(format!("E{}", k + 1));
-    }
-    for s in ["copper", "gear_loss", "joint_loss", "friction_work", "normal_work", "int_ex", "int_ex2", "int_ey", "int_ey2"] {
-        cols.push(s.to_string());
-    }
-    for c in sys.contacts {
-        cols.push(format!("{}_slip_distance", c.name));
-        cols.push(format!("{}_fn_integral", c.name));
-    }
-    if sys.layout.external {
-        cols.push("external_work".to_string());
-    }
-    for s in ["jump_impact_link", "jump_impact_rotor", "jump_projection_link", "jump_projection_rotor", "jump_projection_potential"] {
-        cols.push(s.to_string());
-    }
-    cols
-}
 
-impl Recorder {
-
+    /// Append the row of `sys` at time `t`, state `y` (the workspace evaluated there).
     pub(super) fn record<C: Controller>(&mut self, sys: &System<'_, C>, t: f64, y: &DVector<f64>) {
+        use Quantity::*;
+        let cols = self.layout;
         let l = sys.layout;
-        let n = l.n;
         let cd = &sys.cd;
-        let d = &mut self.data;
-        d.push(t);
-        d.extend(y.rows_range(l.q()).iter());
-        d.extend(y.rows_range(l.qd()).iter());
-        d.extend(cd.qdd.iter());
-        d.extend(cd.current.iter());
-        d.extend(sys.u.iter());
-        d.extend(cd.tau.iter());
-        for (st, mode) in cd.contacts.iter().zip(&sys.modes) {
+        let start = self.data.len();
+        // Within the reserved capacity: no allocation.
+        self.data.resize(start + cols.len(), f64::NAN);
+        let row = &mut self.data[start..];
+        let mut set = |q: Quantity, x: f64| row[cols.index(q).expect("a recorded quantity")] = x;
+        set(Time, t);
+        for k in 0..l.n {
+            set(Q(k), y[l.q(k)]);
+            set(Qd(k), y[l.qd(k)]);
+            set(Qdd(k), cd.qdd[k]);
+            set(Current(k), cd.current[k]);
+            set(Voltage(k), sys.u[k]);
+            set(Torque(k), cd.tau[k]);
+        }
+        for (c, (st, mode)) in cd.contacts.iter().zip(&sys.modes).enumerate() {
             let code = match mode {
                 crate::contact::Mode::Bilateral => 0.0,
                 crate::contact::Mode::Open => 1.0,
                 crate::contact::Mode::Stick { .. } => 2.0,
                 crate::contact::Mode::Slip { .. } => 3.0,
             };
-            d.extend([st.f_n, st.f_t.norm(), st.f_t.x, st.f_t.y, st.f_t.z]);
-            d.extend([st.position.x, st.position.y, st.position.z, st.gap, st.slip_speed, code]);
+            use ContactQuantity as K;
+            for (cq, x) in [
+                (K::Fn, st.f_n),
+                (K::Ft, st.f_t.norm()),
+                (K::FtX, st.f_t.x),
+                (K::FtY, st.f_t.y),
+                (K::FtZ, st.f_t.z),
+                (K::X, st.position.x),
+                (K::Y, st.position.y),
+                (K::Z, st.position.z),
+                (K::Gap, st.gap),
+                (K::SlipSpeed, st.slip_speed),
+                (K::Mode, code),
+            ] {
+                set(Contact(c, cq), x);
+            }
         }
-        for p in &sys.model.points {
+        for (i, p) in sys.model.points.iter().enumerate() {
             let x = point_position(&sys.data, p.body, &p.position);
-            d.extend([x.x, x.y, x.z]);
+            set(Point(i, Axis::X), x.x);
+            set(Point(i, Axis::Y), x.y);
+            set(Point(i, Axis::Z), x.z);
         }
         let (xd, yd, ex, ey) = match (sys.controller.hand_target(t), sys.hand) {
             (Some(target), Some((body, p))) => {
@@ -129,9 +167,24 @@ impl Recorder {
             _ => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
         };
         let status = sys.controller.status();
-        d.extend([xd, yd, ex, ey, if status.clamped { 1.0 } else { 0.0 }, status.shortfall]);
-        d.extend(y.rows_range(3 * n..l.len()).iter());
+        set(HandXd, xd);
+        set(HandYd, yd);
+        set(Ex, ex);
+        set(Ey, ey);
+        set(IkClamped, if status.clamped { 1.0 } else { 0.0 });
+        set(IkShortfall, status.shortfall);
         let j = &sys.jumps;
-        d.extend([j.impact_link, j.impact_rotor, j.projection_link, j.projection_rotor, j.projection_potential]);
+        for (which, x) in [
+            (EnergyJump::ImpactLink, j.impact_link),
+            (EnergyJump::ImpactRotor, j.impact_rotor),
+            (EnergyJump::ProjectionLink, j.projection_link),
+            (EnergyJump::ProjectionRotor, j.projection_rotor),
+            (EnergyJump::ProjectionPotential, j.projection_potential),
+        ] {
+            set(Quantity::Jump(which), x);
+        }
+        // The quadratures, so that any interval's integrals are differences of two rows: recorded
+        // as the state holds them (Columns::quadratures follows the state's order).
+        row[cols.quadratures()].copy_from_slice(&y.as_slice()[l.quadrature_range()]);
     }
 }

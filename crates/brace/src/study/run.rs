@@ -1,62 +1,19 @@
 //! Run a scenario: build the controller and the system, simulate, summarise.
 
 use super::scenario::{Scenario, ScenarioFile};
-use crate::metrics::{interval, Constraint, ContactTotals, Energy, Ik, Interval, Motors, Tracking, SCHEMA_VERSION};
-use crate::sim::{simulate, ContactEvent, Recorder, RunStats, SimError, SimOptions, System};
+pub use crate::metrics::summary::{IntegratorStats, Reach, Resolved, Summary};
+use crate::metrics::{interval, rows_of, spatial_tracking, Constraint, SCHEMA_VERSION};
+use crate::sim::{simulate, Quantity, Recorder, RunStats, SimError, SimOptions, System};
 use crate::trajectory::Path;
 use nalgebra::DVector;
-use serde::Serialize;
-
-/// The summary of one run (docs/summary.md), as `brace run --json` prints it.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Summary {
-    pub schema_version: u32,
-    pub brace_version: &'static str,
-    pub name: String,
-    pub braced: bool,
-    pub tracking: Tracking,
-    pub energy: Energy,
-    pub motors: Motors,
-    /// Null for a run without contact.
-    pub contact: Option<ContactTotals>,
-    pub constraint: Option<Constraint>,
-    pub ik: Ik,
-    /// The same figures over the last lap of the path (the second of the paper's two laps).
-    pub last_lap: Option<Interval>,
-    pub integrator: IntegratorStats,
-    pub events: Vec<ContactEvent>,
-    pub reach: Reach,
-    pub scenario: Resolved,
-}
-
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct IntegratorStats {
-    pub steps: usize,
-    pub rejected: usize,
-    pub evaluations: usize,
-}
-
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Reach {
-    /// Largest shortfall of the path beyond reach at the nominal braced pose (m).
-    pub max_shortfall: f64,
-    /// Fraction of the run's path out of reach there.
-    pub fraction: f64,
-}
-
-/// The scenario as run: the file after overrides, and what it resolved to.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Resolved {
-    pub source: String,
-    pub robot: String,
-    pub q0: Vec<f64>,
-    pub file: serde_json::Value,
-}
 
 /// A finished run.
 pub struct RunOutput {
+    /// Its summary (summary.json).
     pub summary: Summary,
+    /// Its time series (timeseries.csv).
     pub recorder: Recorder,
+    /// The integrator's statistics and the contact events.
     pub stats: RunStats,
 }
 
@@ -91,23 +48,39 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
     }
 
     let layout = sys.layout;
-    let names: Vec<String> = s.contacts.iter().map(|c| c.name.clone()).collect();
-    let cols = ["q", "qd", "i"].map(|p| (1..=n).map(|k| rec.column_index(&format!("{p}{k}")).unwrap()).collect::<Vec<_>>());
-    let w = rec.columns.len();
     let mut y = DVector::zeros(layout.len());
-    let data = &rec.data;
     let mut energies = |row: usize| {
-        for (block, c) in cols.iter().enumerate() {
-            for k in 0..n {
-                y[block * n + k] = data[row * w + c[k]];
-            }
+        for k in 0..n {
+            y[layout.q(k)] = rec.value(row, Quantity::Q(k));
+            y[layout.qd(k)] = rec.value(row, Quantity::Qd(k));
+            y[layout.current(k)] = rec.value(row, Quantity::Current(k));
         }
         sys.energies(&y)
     };
-    let whole = interval(&rec, &layout, &names, &stats, 0.0, f.duration, &mut energies);
-    let last_lap = path_period(&f.path)
+    let mut whole = interval(&rec, &stats, 0.0, f.duration, &mut energies);
+    let mut last_lap = path_period(&f.path)
         .filter(|p| f.duration >= 2.0 * p - 1e-9)
-        .map(|p| interval(&rec, &layout, &names, &stats, f.duration - p, f.duration, &mut energies));
+        .map(|p| interval(&rec, &stats, f.duration - p, f.duration, &mut energies));
+    if s.is_spatial() {
+        // The pen's 3D error, p_d from the path and p from the recorded joint positions.
+        let mut data = crate::model::Data::new(model);
+        let mut q = DVector::zeros(n);
+        let t = rec.series(Quantity::Time);
+        let (body, point) = s.hand;
+        let mut error = |row: usize| {
+            for k in 0..n {
+                q[k] = rec.value(row, Quantity::Q(k));
+            }
+            crate::algorithms::forward_kinematics(model, &mut data, &q);
+            f.path.sample(t[row]).pos - crate::algorithms::point_position(&data, body, &point)
+        };
+        let (r0, r1) = rows_of(&rec, 0.0, f.duration);
+        whole.tracking.spatial = Some(spatial_tracking(&t, r0, r1, &mut error));
+        if let Some(lap) = &mut last_lap {
+            let (r0, r1) = rows_of(&rec, lap.t_start, lap.t_end);
+            lap.tracking.spatial = Some(spatial_tracking(&t, r0, r1, &mut error));
+        }
+    }
     let braced = s.is_braced();
     let summary = Summary {
         schema_version: SCHEMA_VERSION,

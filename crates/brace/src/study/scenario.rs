@@ -618,6 +618,12 @@ impl Scenario {
         !self.contacts.is_empty()
     }
 
+    /// Whether the task is spatial: the robot is not a planar chain in the x-y plane, so the
+    /// hand's error has a z part (the summary then carries `tracking.spatial`).
+    pub fn is_spatial(&self) -> bool {
+        !self.model.is_planar()
+    }
+
     /// The controller this scenario runs: Eq (31) with the IK of Eq (34).
     pub fn controller(&self) -> crate::control::PdVoltage {
         let f = &self.file;
