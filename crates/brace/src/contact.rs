@@ -8,17 +8,43 @@ use serde::{Deserialize, Serialize};
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Surface {
     /// The plane through `point` with unit `normal` (the paper's table: y = 0, normal +y).
-    Plane { point: [f64; 3], normal: [f64; 3] },
+    Plane {
+        /// A point of the plane (m).
+        point: [f64; 3],
+        /// Its normal (normalized when used), pointing out of the surface.
+        normal: [f64; 3],
+    },
     /// A sphere; `C` is the distance to its surface, positive outside.
-    Sphere { center: [f64; 3], radius: f64 },
+    Sphere {
+        /// Centre (m).
+        center: [f64; 3],
+        /// Radius (m).
+        radius: f64,
+    },
     /// A bounded rectangle (a table top): the plane through its centre `point` with unit `normal`,
     /// `half_size[0]` either side of `point` along `axis` (projected into the plane) and
     /// `half_size[1]` along `normal x axis`. `C` is the plane's; a closed contact opens when the
     /// point crosses an edge ([`Surface::edge_margin`]).
-    Rectangle { point: [f64; 3], normal: [f64; 3], axis: [f64; 3], half_size: [f64; 2] },
+    Rectangle {
+        /// Centre (m).
+        point: [f64; 3],
+        /// Normal, pointing out of the table top.
+        normal: [f64; 3],
+        /// Direction of the first side (projected into the plane).
+        axis: [f64; 3],
+        /// Half-lengths along `axis` and `normal x axis` (m).
+        half_size: [f64; 2],
+    },
     /// A cylinder (a rail): `C` is the distance to the surface, positive outside, of the infinite
     /// cylinder of `radius` about the line through `point` along `axis`.
-    Cylinder { point: [f64; 3], axis: [f64; 3], radius: f64 },
+    Cylinder {
+        /// A point of the axis (m).
+        point: [f64; 3],
+        /// Direction of the axis.
+        axis: [f64; 3],
+        /// Radius (m).
+        radius: f64,
+    },
 }
 
 impl Surface {
@@ -27,6 +53,7 @@ impl Surface {
         Surface::Plane { point: [0.0, height, 0.0], normal: [0.0, 1.0, 0.0] }
     }
 
+    /// Check the surface's numbers: finite, unit-able normals and axes, positive sizes; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         match *self {
             Surface::Plane { point, normal } => {
@@ -207,11 +234,15 @@ pub enum ContactLaw {
 /// A contact of a body point with a surface.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Contact {
+    /// Name: labels the contact's recorded columns and events.
     pub name: String,
+    /// The body carrying the point.
     pub body: usize,
     /// The point in body coordinates.
     pub point: Vec3,
+    /// The surface it leans on.
     pub surface: Surface,
+    /// The paper's bilateral law or unilateral Coulomb friction.
     pub law: ContactLaw,
     /// Friction ratio `f_t / f_n` (the paper's K of Sec 4.2).
     pub mu: f64,
@@ -227,15 +258,23 @@ pub enum Mode {
     /// Not touching.
     Open,
     /// Closed, no sliding: normal and tangential velocity constrained, anchored at `anchor`.
-    Stick { anchor: Vec3 },
+    Stick {
+        /// Where the point is held (world, m).
+        anchor: Vec3,
+    },
     /// Closed, sliding along (about) `dir`, friction `mu f_n` against the sliding velocity.
-    Slip { dir: Vec3 },
+    Slip {
+        /// Unit sliding direction in the tangent plane.
+        dir: Vec3,
+    },
 }
 
 impl Mode {
+    /// Whether the contact's rows are in the system (every mode but open).
     pub fn is_closed(&self) -> bool {
         !matches!(self, Mode::Open)
     }
+    /// The mode's name in events and reports.
     pub fn name(&self) -> &'static str {
         match self {
             Mode::Bilateral => "bilateral",
@@ -251,10 +290,13 @@ impl Mode {
 /// `J` the point's linear Jacobian and `J_w` the body's angular one; its power `f . v + tau . w`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExternalWrench {
+    /// The body the wrench acts on.
     pub body: usize,
     /// Point of application in body coordinates.
     pub point: Vec3,
+    /// Force in the world frame (N).
     pub force: Vec3,
+    /// Torque in the world frame (N m).
     pub torque: Vec3,
 }
 

@@ -8,6 +8,7 @@ use nalgebra::DVector;
 /// of every joint without a motor. Must be a function of `(t, q, qd, i)` only (the integrator
 /// evaluates it at trial states and the recorder at interpolated ones).
 pub trait Controller {
+    /// Motor voltages `u` (V) at time `t` and state `(q, q-dot, i)`.
     fn input(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, i: &DVector<f64>, u: &mut DVector<f64>);
 
     /// [`Controller::input`] with the kinematics of `(q, q-dot)` already in `kin` (body poses,
@@ -72,9 +73,13 @@ pub enum Eq34Reading {
 /// braced joints held at `q(0)`, the free ones by inverse kinematics of the hand target.
 /// Voltages are clipped at each motor's `voltage_limit` when it has one.
 pub struct PdVoltage {
+    /// Position gains `K_p` (V/rad), one per joint.
     pub kp: DVector<f64>,
+    /// Velocity gains `K_d` (V s/rad), one per joint.
     pub kd: DVector<f64>,
+    /// Which reading of Eq (34) gives the desired free joints.
     pub reading: Eq34Reading,
+    /// The desired hand path.
     pub path: crate::trajectory::Path,
     ik: crate::ik::SubChainIk,
     data: crate::model::Data,
@@ -85,6 +90,7 @@ pub struct PdVoltage {
 }
 
 impl PdVoltage {
+    /// The controller of `model` with these gains, reading of Eq (34), path and sub-chain IK.
     pub fn new(
         model: &Model,
         kp: DVector<f64>,

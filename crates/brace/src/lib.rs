@@ -12,6 +12,7 @@
 //! - [`sim`]: state, RK4 and Dormand-Prince with events, impacts, projection, the recorder.
 //! - [`metrics`], [`study`]: summaries (Eq 33, 35-39), scenarios, sweeps and optimisation.
 
+#![warn(missing_docs)]
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

@@ -15,6 +15,7 @@ use serde::Serialize;
 pub const SCHEMA_VERSION: u32 = 1;
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// Statistics of one component of the tracking error over an interval.
 pub struct Stat {
     /// Time-weighted mean (m).
     pub mean: f64,
@@ -81,12 +82,15 @@ impl Tracking {
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// Work, electrical energy, losses and both energy balances over an interval (J), paper Eq (35)-(39).
 pub struct Energy {
     /// `W_i`, Eq (35), per joint (J).
     pub work: Vec<f64>,
     /// `E_i`, Eq (36), per joint (J).
     pub electrical: Vec<f64>,
+    /// `W_sum`, the sum of the link works (J), Eq (37).
     pub work_sum: f64,
+    /// `E_sum`, the sum of the electrical energies (J), Eq (38).
     pub electrical_sum: f64,
     /// `eta = W_sum / E_sum`, Eq (39).
     pub efficiency: f64,
@@ -107,8 +111,11 @@ pub struct Energy {
     pub external_work: Option<f64>,
     /// Changes of the stored energies (J).
     pub magnetic_change: f64,
+    /// Change of the rotors' kinetic energy (J).
     pub rotor_kinetic_change: f64,
+    /// Change of the links' kinetic energy (J).
     pub link_kinetic_change: f64,
+    /// Change of the potential energy (J).
     pub potential_change: f64,
     /// Electrical energy minus every term it is spent on (J): copper, magnetic, rotor, gear,
     /// joint, contact friction, normal work, link kinetic and potential energy, impacts.
@@ -120,37 +127,54 @@ pub struct Energy {
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// What the motors were asked for over an interval, per joint.
 pub struct Motors {
+    /// Largest |i| per motor (A).
     pub peak_current: Vec<f64>,
+    /// Time-weighted RMS current per motor (A), trapezoidal between recorded rows.
     pub rms_current: Vec<f64>,
+    /// Largest |v| per motor (V), Eq (31).
     pub peak_voltage: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// The forces at one contact over an interval.
 pub struct ContactSummary {
+    /// The contact's name.
     pub name: String,
+    /// Least normal force `f_n` while closed (N).
     pub fn_min: f64,
+    /// Time mean of `f_n` (N), from its quadrature.
     pub fn_mean: f64,
+    /// Largest `f_n` while closed (N).
     pub fn_max: f64,
     /// Time with f_n < 0: the paper's bilateral table pulling (s).
     pub pulling_time: f64,
     /// Distance the point slid along the surface (m).
     pub slip_distance: f64,
+    /// Energy dissipated by friction (J); NaN with more than one contact (the quadrature sums them).
     pub friction_loss: f64,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// The forces at every contact over an interval.
 pub struct ContactTotals {
     /// The least f_n over all contacts (N).
     pub fn_min: f64,
+    /// Mean over the contacts of their mean `f_n` (N).
     pub fn_mean: f64,
+    /// The largest `f_n` over all contacts (N).
     pub fn_max: f64,
+    /// Total time with `f_n < 0` over the contacts (s).
     pub pulling_time: f64,
+    /// Total sliding distance over the contacts (m).
     pub slip_distance: f64,
+    /// Each contact's figures.
     pub per_contact: Vec<ContactSummary>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// How far the braced point left its surface.
 pub struct Constraint {
     /// Largest |C| over the run before any projection (m).
     pub max_drift: f64,
@@ -159,21 +183,30 @@ pub struct Constraint {
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
+/// How often the IK could not reach its target.
 pub struct Ik {
     /// Time the IK target was out of reach and clamped (s), and the largest shortfall (m).
     pub clamped_time: f64,
+    /// Largest distance from the IK target to the clamped point (m).
     pub max_shortfall: f64,
 }
 
 /// Metrics over one interval of a run.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Interval {
+    /// Start of the interval: the recorded time nearest the one asked for (s).
     pub t_start: f64,
+    /// End of the interval (s).
     pub t_end: f64,
+    /// Tracking error, Eq (33).
     pub tracking: Tracking,
+    /// Energies, Eq (35)-(39).
     pub energy: Energy,
+    /// Motor demands.
     pub motors: Motors,
+    /// Contact forces; none without contact.
     pub contact: Option<ContactTotals>,
+    /// IK clamping.
     pub ik: Ik,
 }
 

@@ -62,6 +62,7 @@ impl Default for RedundantOptions {
 }
 
 impl RedundantOptions {
+    /// Check the options: finite, in range; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         for (name, v) in [("damping", self.damping), ("sigma", self.sigma), ("limit_band", self.limit_band), ("limit_gain", self.limit_gain)] {
             if !(v.is_finite() && v >= 0.0) {
@@ -99,6 +100,7 @@ pub struct RedundantIk {
     weight: DVector<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// Damping, singular-value threshold, joint-limit band and iteration limits.
     pub opts: RedundantOptions,
     /// The multiplier of the last solution (warm start).
     y: Vec3,

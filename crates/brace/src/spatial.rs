@@ -9,27 +9,35 @@ pub(crate) mod planar;
 
 use nalgebra::{Matrix3, Vector3};
 
+/// A 3-vector (m, m/s, N, ...).
 pub type Vec3 = Vector3<f64>;
+/// A 3x3 matrix (rotations, inertias).
 pub type Mat3 = Matrix3<f64>;
 
 /// Spatial motion vector (velocity, acceleration, joint axis).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Motion {
+    /// Angular part `omega` (rad/s).
     pub w: Vec3,
+    /// Linear part `v` (m/s) of the body point at the frame origin.
     pub v: Vec3,
 }
 
 /// Spatial force vector (moment about the origin, force).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Force {
+    /// Moment `n` about the frame origin (N m).
     pub n: Vec3,
+    /// Force `f` (N).
     pub f: Vec3,
 }
 
 impl Motion {
+    /// The zero motion.
     pub const ZERO: Motion = Motion { w: Vec3::new(0.0, 0.0, 0.0), v: Vec3::new(0.0, 0.0, 0.0) };
 
     #[inline(always)]
+    /// The motion `(w, v)`.
     pub fn new(w: Vec3, v: Vec3) -> Self {
         Motion { w, v }
     }
@@ -53,6 +61,7 @@ impl Motion {
     }
 
     #[inline(always)]
+    /// The motion times `s`.
     pub fn scale(&self, s: f64) -> Motion {
         Motion { w: self.w * s, v: self.v * s }
     }
@@ -95,9 +104,11 @@ impl Force {
         m.dot(self)
     }
 
+    /// The zero force.
     pub const ZERO: Force = Force { n: Vec3::new(0.0, 0.0, 0.0), f: Vec3::new(0.0, 0.0, 0.0) };
 
     #[inline(always)]
+    /// The force times `s`.
     pub fn scale(&self, s: f64) -> Force {
         Force { n: self.n * s, f: self.f * s }
     }
@@ -142,7 +153,9 @@ impl std::ops::SubAssign for Force {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RotKind {
     #[default]
+    /// Any rotation: full 3x3 products.
     General,
+    /// No rotation.
     Identity,
     /// About the x axis: `E` mixes (y, z).
     X,
@@ -228,6 +241,7 @@ fn axis_similarity<const K: usize>(e: &Mat3, b: &Mat3) -> Mat3 {
 }
 
 impl Transform {
+    /// The identity transform.
     pub const IDENTITY: Transform = Transform {
         e: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
         r: Vec3::new(0.0, 0.0, 0.0),
@@ -407,8 +421,11 @@ impl Transform {
 /// inertia `i_o` about the origin (`I_c + m [c]^T [c]`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Inertia {
+    /// Mass `m` (kg).
     pub m: f64,
+    /// First moment `h = m c` (kg m).
     pub h: Vec3,
+    /// Rotational inertia about the frame origin (kg m^2).
     pub i_o: Mat3,
 }
 
@@ -419,6 +436,7 @@ impl Inertia {
         Inertia { m, h: c * m, i_o: i_c - cx * cx * m }
     }
 
+    /// The zero inertia.
     pub const ZERO: Inertia = Inertia {
         m: 0.0,
         h: Vec3::new(0.0, 0.0, 0.0),
@@ -494,18 +512,23 @@ pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
 /// Stored as blocks: `[[a, b], [b^T, c]]` acting on `(w, v)` to give `(n, f)`.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ArticulatedInertia {
+    /// Block acting on `w` to give `n`.
     pub a: Mat3,
+    /// Block coupling `v` to `n` (and, transposed, `w` to `f`).
     pub b: Mat3,
+    /// Block acting on `v` to give `f`.
     pub c: Mat3,
 }
 
 impl ArticulatedInertia {
+    /// The articulated inertia of a single rigid body: its spatial inertia.
     pub fn from_rigid(i: &Inertia) -> Self {
         let hx = skew(&i.h);
         ArticulatedInertia { a: i.i_o, b: hx, c: Mat3::identity() * i.m }
     }
 
     #[inline(always)]
+    /// `I^A v`: the force of this inertia moving with `v`.
     pub fn mul_motion(&self, v: &Motion) -> Force {
         Force { n: self.a * v.w + self.b * v.v, f: self.b.tr_mul(&v.w) + self.c * v.v }
     }

@@ -85,7 +85,9 @@ impl DynamicsTerms {
 /// robot in the world frame (N). For a robot without motors (`tau` is the joint torque).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ContactDynamics {
+    /// Joint accelerations.
     pub qdd: Vec<f64>,
+    /// Each contact's force on the robot, world frame (N).
     pub forces: Vec<[f64; 3]>,
 }
 

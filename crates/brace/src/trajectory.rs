@@ -50,12 +50,16 @@ pub enum Path {
     /// With `phase = 0` (the default) it starts at `(cx + r, cy)`.
     Circle {
         #[serde(with = "vec3_serde")]
+        /// Centre (m).
         center: Vec3,
         #[serde(with = "crate::units::num_serde")]
+        /// Radius (m).
         radius: f64,
         #[serde(with = "crate::units::num_serde")]
+        /// Period of one lap (s).
         period: f64,
         #[serde(default, with = "crate::units::num_serde")]
+        /// Phase at t = 0 (rad).
         phase: f64,
         /// Normal of the circle's plane (counter-clockwise about it); none: +z, the paper's plane.
         #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
@@ -69,10 +73,13 @@ pub enum Path {
     /// `r = from + (to - from) (1 - cos(2 pi t / T)) / 2`; starts at `from`, reaches `to` at `T/2`.
     Line {
         #[serde(with = "vec3_serde")]
+        /// Start and end at rest (m).
         from: Vec3,
         #[serde(with = "vec3_serde")]
+        /// The far end, reached at `T/2` (m).
         to: Vec3,
         #[serde(with = "crate::units::num_serde")]
+        /// Period of one back-and-forth (s).
         period: f64,
     },
     /// Lissajous figure-eight in the x-y plane, starting at the centre:
@@ -80,17 +87,22 @@ pub enum Path {
     /// (`width`, `height` are half-amplitudes).
     FigureEight {
         #[serde(with = "vec3_serde")]
+        /// Centre, where it starts (m).
         center: Vec3,
         #[serde(with = "crate::units::num_serde")]
+        /// Half-amplitude along `start` (m).
         width: f64,
         #[serde(with = "crate::units::num_serde")]
+        /// Half-amplitude along `normal x start` (m).
         height: f64,
         #[serde(with = "crate::units::num_serde")]
+        /// Period of one figure (s).
         period: f64,
         /// As the circle's: the plane (`width` along `start`, `height` along `normal x start`).
         #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
         normal: Option<Vec3>,
         #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        /// See `normal`.
         start: Option<Vec3>,
     },
     /// Piecewise cubic Hermite through `points[i]` at `times[i]`, C1, with monotone (PCHIP,
@@ -98,8 +110,10 @@ pub enum Path {
     /// zero velocity at the first and last point. Held at the first point before `times[0]` and at
     /// the last point after the end.
     Waypoints {
+        /// Times of the points (s), increasing.
         times: Vec<f64>,
         #[serde(with = "vec3_list_serde")]
+        /// The points (m).
         points: Vec<Vec3>,
     },
     /// Writing on a plane: `strokes[k]` is a polyline of `(u, v)` points (m) in the plane through
@@ -112,17 +126,24 @@ pub enum Path {
     /// point at `t = 0`; held at the last point after the end ([`Path::duration`]).
     Strokes {
         #[serde(with = "vec3_serde")]
+        /// A point of the writing plane: `(u, v) = (0, 0)` (m).
         origin: Vec3,
         #[serde(with = "vec3_serde")]
+        /// Unit normal of the plane.
         normal: Vec3,
         #[serde(default, with = "opt_vec3_serde", skip_serializing_if = "Option::is_none")]
+        /// Direction of `u` (projected onto the plane).
         u_axis: Option<Vec3>,
+        /// Polylines of `(u, v)` points (m), one per stroke.
         strokes: Vec<Vec<[f64; 2]>>,
         #[serde(with = "crate::units::num_serde")]
+        /// Writing speed along a stroke (m/s).
         speed: f64,
         #[serde(default)]
+        /// Height the pen lifts between strokes (m).
         lift: f64,
         #[serde(default, skip_serializing_if = "Option::is_none")]
+        /// Speed between strokes (m/s; default `speed`).
         travel_speed: Option<f64>,
     },
 }

@@ -90,10 +90,12 @@ pub mod num_serde {
     use super::Num;
     use serde::{Deserialize, Deserializer, Serializer};
 
+    /// Write the number.
     pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_f64(*v)
     }
 
+    /// Read a number or a `Num` text (`"0.25pi"`).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Num::deserialize(d).map(|s| s.0)
     }

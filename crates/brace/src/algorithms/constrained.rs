@@ -50,7 +50,9 @@ pub enum MassMethod {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConstrainedOptions {
+    /// How the augmented system is solved.
     pub solver: Solver,
+    /// How `M` is computed: CRBA or the unit-vector method of Eq (28)-(30).
     pub mass_matrix: MassMethod,
     /// Quasi-static motor (`L -> 0`): `i = (v - K_E k qd) / R` algebraically; `i-dot` is zero.
     pub quasi_static_motor: bool,
@@ -70,14 +72,17 @@ impl Default for ConstrainedOptions {
 pub struct ContactState {
     /// Contact point in the world.
     pub position: Vec3,
+    /// Velocity of the contact point in the world (m/s).
     pub velocity: Vec3,
     /// Unit surface normal at the point.
     pub normal: Vec3,
     /// Signed distance `C / |dC/dr|` (m) and its rate.
     pub gap: f64,
+    /// Rate of the gap (m/s).
     pub gap_rate: f64,
     /// Tangential (sliding) velocity and its magnitude.
     pub slip_velocity: Vec3,
+    /// Its magnitude (m/s).
     pub slip_speed: f64,
     /// Normal force `f_n` (N), positive pushing the point out of the surface.
     pub f_n: f64,
@@ -107,23 +112,35 @@ impl ContactState {
 /// Why the constrained system could not be solved.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DynamicsError {
+    /// The augmented system of Eq (20)-(25) has no unique solution.
     #[error(
         "the constrained system is singular ({what}): with sliding friction this is the Painleve paradox, or the contact rows are dependent"
     )]
-    Singular { what: String },
+    Singular {
+        /// Which system and why.
+        what: String,
+    },
+    /// `M + J_m` is not positive definite (a massless chain end without rotor inertia).
     #[error("the mass matrix M + J_m is not positive definite at row {row}")]
-    MassNotPositive { row: usize },
+    MassNotPositive {
+        /// The row where the factorization failed.
+        row: usize,
+    },
 }
 
 /// Preallocated workspace of [`constrained_dynamics`].
 #[derive(Clone, Debug)]
 pub struct ConstrainedData {
+    /// What each contact is doing.
     pub contacts: Vec<ContactState>,
     /// Joint accelerations, current rates, effective currents (quasi-static aware) and the torque
     /// the gear delivers to the link, `tau = K_m i - J_m qdd - D_m qd` (Eq 18).
     pub qdd: DVector<f64>,
+    /// Current rates `i-dot` (A/s), Eq (7).
     pub di: DVector<f64>,
+    /// Effective currents (A).
     pub current: DVector<f64>,
+    /// Torque the gear delivers to each link (N m), Eq (18).
     pub tau: DVector<f64>,
     /// Multipliers of the active rows.
     pub lambda: DVector<f64>,
@@ -134,6 +151,7 @@ pub struct ConstrainedData {
     /// Generalized external force added to the right-hand side of Eq (20) when `external` is set
     /// (the hand's wrench, [`crate::contact::ExternalWrench`]); the caller writes it.
     pub tau_ext: DVector<f64>,
+    /// Whether `tau_ext` is added.
     pub external: bool,
     /// World-frame linear Jacobian of each contact point (3 x n).
     pub jacobians: Vec<Matrix3xX<f64>>,
@@ -156,6 +174,7 @@ pub struct ConstrainedData {
 }
 
 impl ConstrainedData {
+    /// The workspace of `model` with `n_contacts` contacts.
     pub fn new(model: &Model, n_contacts: usize) -> Self {
         let n = model.nv();
         let mmax = 3 * n_contacts;

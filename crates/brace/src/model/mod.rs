@@ -26,12 +26,32 @@ use thiserror::Error;
 /// Errors of reading or validating a robot. Messages name the file, the field and the fix.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
+    /// The file could not be read.
     #[error("cannot read robot file {path}: {reason}")]
-    Io { path: String, reason: String },
+    Io {
+        /// The robot file.
+        path: String,
+        /// The system's reason.
+        reason: String,
+    },
+    /// The file is not valid TOML, URDF or XML, or not of a known type.
     #[error("robot file {path}: {reason}")]
-    Parse { path: String, reason: String },
+    Parse {
+        /// The robot file.
+        path: String,
+        /// Where and what.
+        reason: String,
+    },
+    /// A field has a value no robot can have.
     #[error("robot file {path}: field `{field}` {reason}")]
-    Invalid { path: String, field: String, reason: String },
+    Invalid {
+        /// The robot file.
+        path: String,
+        /// The field, by its name in the file.
+        field: String,
+        /// What is wrong and the fix.
+        reason: String,
+    },
 }
 
 /// How a pass over the bodies finds a body's parent. [`Chain`] knows it at compile time
@@ -82,13 +102,18 @@ impl Topology for Tree<'_> {
 /// Kind of a one-degree-of-freedom joint; the axis is a unit vector in the joint frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum JointKind {
+    /// Turning about `axis` (rad).
     Revolute,
+    /// Sliding along `axis` (m).
     Prismatic,
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A joint: its kind and axis in the joint frame, placed in the parent's frame.
 pub struct Joint {
+    /// Name in the robot file.
     pub name: String,
+    /// Revolute or prismatic.
     pub kind: JointKind,
     /// Unit axis in the joint (and body) frame.
     pub axis: Vec3,
@@ -141,9 +166,13 @@ impl Joint {
 pub struct JointInfo {
     /// `revolute`, `continuous` or `prismatic`.
     pub kind: String,
+    /// Lower position limit (rad or m).
     pub lower: Option<f64>,
+    /// Upper position limit (rad or m).
     pub upper: Option<f64>,
+    /// Velocity limit (rad/s or m/s).
     pub velocity: Option<f64>,
+    /// Effort limit (N m or N).
     pub effort: Option<f64>,
     /// Coulomb friction of `<dynamics friction>` (N m or N); not simulated.
     pub friction: f64,
@@ -199,8 +228,11 @@ impl Motor {
 /// A rigid body carried by its joint; inertial data in the body frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
+    /// Name of the link.
     pub name: String,
+    /// Mass (kg).
     pub mass: f64,
+    /// Centre of mass in the body frame (m).
     pub com: Vec3,
     /// Rotational inertia about the centre of mass.
     pub inertia_com: Mat3,
@@ -211,16 +243,22 @@ pub struct Body {
 /// A named point fixed on a body (an elbow, a hand).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
+    /// Name (`elbow`, `hand`): names the point's recorded columns.
     pub name: String,
+    /// The body carrying it.
     pub body: usize,
+    /// Position in the body frame (m).
     pub position: Vec3,
 }
 
 /// The constant description of a robot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
+    /// The robot's name.
     pub name: String,
+    /// The rigid bodies, body `i` carried by joint `i`.
     pub bodies: Vec<Body>,
+    /// The joints, one per body.
     pub joints: Vec<Joint>,
     /// Parent body of each body (`lambda(i) < i`; `None`: the fixed base).
     pub parents: Vec<Option<usize>>,
@@ -235,6 +273,7 @@ pub struct Model {
     pub motors: Vec<Option<Motor>>,
     /// Gravity acceleration in the base frame, m/s^2.
     pub gravity: Vec3,
+    /// Named points fixed on bodies (elbow, hand, pen).
     pub points: Vec<Point>,
     /// `J_m` diagonal (0 without a motor).
     pub jm: DVector<f64>,

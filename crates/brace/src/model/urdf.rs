@@ -22,6 +22,7 @@ pub struct Sidecar {
     /// Motor of every joint that does not give its own.
     pub motor: Option<Motor>,
     #[serde(default)]
+    /// Per joint (by URDF name): motor, damping, whether it is driven.
     pub joints: BTreeMap<String, SidecarJoint>,
     #[serde(default)]
     points: Vec<PointFile>,
@@ -57,6 +58,7 @@ pub struct SidecarJoint {
     pub motorized: Option<bool>,
 }
 
+/// Parse a URDF's sidecar (docs/robot-file.md); `path` labels errors.
 pub fn parse_sidecar(path: &str, text: &str) -> Result<Sidecar, ModelError> {
     let mut s: Sidecar =
         toml::from_str(text).map_err(|e| ModelError::Parse { path: path.into(), reason: e.to_string() })?;

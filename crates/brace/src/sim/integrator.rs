@@ -9,12 +9,18 @@ use nalgebra::DVector;
 #[serde(tag = "method", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Integrator {
     /// Classical fourth-order Runge-Kutta with a fixed step (s).
-    Rk4 { step: f64 },
+    Rk4 {
+        /// The step (s).
+        step: f64,
+    },
     /// Adaptive Dormand-Prince 5(4): relative and absolute tolerances, largest step (s).
     DormandPrince {
+        /// Relative tolerance.
         rtol: f64,
+        /// Absolute tolerance.
         atol: f64,
         #[serde(default = "default_max_step")]
+        /// Largest step (s).
         max_step: f64,
         /// Budget of attempted steps (accepted and rejected) for the whole run: a stiff or
         /// singular stretch stops with a named reason instead of crawling without end.
@@ -43,6 +49,7 @@ fn is_default_max_steps(n: &u64) -> bool {
 }
 
 impl Integrator {
+    /// Check the step or the tolerances: positive, finite, within bounds; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         match *self {
             Integrator::Rk4 { step } if !(step.is_finite() && step > 0.0) => {
@@ -91,23 +98,31 @@ const D: [f64; 7] = [
 
 /// A right-hand side `y' = f(t, y)` that may fail.
 pub trait Rhs {
+    /// Why an evaluation failed.
     type Error;
+    /// Write `f(t, y)` into `dy`.
     fn eval(&mut self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) -> Result<(), Self::Error>;
 }
 
 /// Stage storage shared by both methods.
 #[derive(Clone, Debug)]
 pub struct Stages {
+    /// Stage derivatives `k_1..k_7` (Dormand-Prince; RK4 uses four).
     pub k: [DVector<f64>; 7],
+    /// Scratch state of a stage.
     pub tmp: DVector<f64>,
+    /// Error estimate of the last Dormand-Prince step.
     pub err: DVector<f64>,
     /// Dense-output coefficients of the last step (RK4: cubic Hermite).
     pub cont: [DVector<f64>; 5],
+    /// Length of the last step (s).
     pub last_h: f64,
+    /// Whether the last step was Dormand-Prince (else RK4).
     pub dopri: bool,
 }
 
 impl Stages {
+    /// Stages of a state of `dim` entries.
     pub fn new(dim: usize) -> Self {
         let z = || DVector::zeros(dim);
         Stages {

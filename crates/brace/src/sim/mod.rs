@@ -30,53 +30,129 @@ use serde::Serialize;
 /// Options of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SimOptions {
+    /// RK4 or adaptive Dormand-Prince.
     pub integrator: Integrator,
+    /// Simulated time (s).
     pub duration: f64,
     /// Recorder rate (Hz).
     pub output_rate: f64,
     /// Project positions and velocities back onto the closed contacts after every step.
     pub projection: bool,
+    /// Options of the constrained dynamics (Eq 20-25).
     pub dynamics: ConstrainedOptions,
 }
 
 /// A failure of a run, with where it happened.
 #[derive(Clone, Debug, thiserror::Error)]
 pub enum SimError {
+    /// The constrained dynamics could not be solved.
     #[error("at t = {t:.6} s, q = {q:?}, q-dot = {qd:?}: {source}")]
-    Dynamics { t: f64, q: Vec<f64>, qd: Vec<f64>, source: DynamicsError },
+    Dynamics {
+        /// Time (s).
+        t: f64,
+        /// Joint positions there.
+        q: Vec<f64>,
+        /// Joint velocities there.
+        qd: Vec<f64>,
+        /// Why.
+        source: DynamicsError,
+    },
+    /// No contact mode is consistent, or a contact left its surface's bounds.
     #[error("at t = {t:.6} s, q = {q:?}: {what}")]
-    Contact { t: f64, q: Vec<f64>, what: String },
+    Contact {
+        /// Time (s).
+        t: f64,
+        /// Joint positions there.
+        q: Vec<f64>,
+        /// What happened at which contact.
+        what: String,
+    },
     #[error(
         "at t = {t:.6} s of duration = {duration} s the adaptive step fell to {h:.3e} s, below the floor of {floor:.3e} s \
          (1e-12 of the dynamics' time scale {scale:.3e} s), after {steps} accepted and {rejected} rejected steps: the dynamics \
          there are too stiff, singular or discontinuous for integrator.rtol/atol (q = {q:?}); loosen the tolerances, \
          or look at the state for a singular pose or a contact that cannot settle"
     )]
-    StepTooSmall { t: f64, h: f64, floor: f64, scale: f64, duration: f64, steps: usize, rejected: usize, q: Vec<f64> },
+    /// The adaptive step fell below its floor.
+    StepTooSmall {
+        /// Time (s).
+        t: f64,
+        /// The step it fell to (s).
+        h: f64,
+        /// The floor (s).
+        floor: f64,
+        /// The dynamics' time scale (s).
+        scale: f64,
+        /// The run's duration (s).
+        duration: f64,
+        /// Accepted steps so far.
+        steps: usize,
+        /// Rejected steps so far.
+        rejected: usize,
+        /// Joint positions there.
+        q: Vec<f64>,
+    },
     #[error(
         "at t = {t:.6} s of duration = {duration} s the run used its budget of integrator.max_steps = {budget} attempted steps \
          ({steps} accepted, {rejected} rejected; last step {h:.3e} s): the dynamics there are too stiff or singular to \
          integrate in bounded work (q = {q:?}); raise integrator.max_steps, loosen integrator.rtol/atol, or shorten duration"
     )]
-    StepBudget { t: f64, h: f64, duration: f64, budget: u64, steps: usize, rejected: usize, q: Vec<f64> },
+    /// The run used its budget of attempted steps.
+    StepBudget {
+        /// Time (s).
+        t: f64,
+        /// The last step (s).
+        h: f64,
+        /// The run's duration (s).
+        duration: f64,
+        /// `integrator.max_steps`.
+        budget: u64,
+        /// Accepted steps.
+        steps: usize,
+        /// Rejected steps.
+        rejected: usize,
+        /// Joint positions there.
+        q: Vec<f64>,
+    },
     #[error(
         "at t = {t:.6} s the hand cannot follow the path: the target is out of reach or at a singular pose of the free \
          joints, and the IK leaves the hand {shortfall:.4e} m from it (least singular value of their hand Jacobian \
          {sigma_min:.3e} m; q = {q:?}); move the path or the bracing, or raise controller.ik_stop"
     )]
-    IkStop { t: f64, shortfall: f64, sigma_min: f64, q: Vec<f64> },
+    /// The hand fell further than `controller.ik_stop` from its target.
+    IkStop {
+        /// Time (s).
+        t: f64,
+        /// Distance from the target (m).
+        shortfall: f64,
+        /// Least singular value of the free joints' hand Jacobian (m).
+        sigma_min: f64,
+        /// Joint positions there.
+        q: Vec<f64>,
+    },
     #[error("invalid options: {0}")]
+    /// The run's options are invalid: the message names the option and the fix.
     Options(String),
+    /// The state became NaN or infinite.
     #[error("at t = {t:.6} s the state is not finite (q = {q:?})")]
-    NotFinite { t: f64, q: Vec<f64> },
+    NotFinite {
+        /// Time (s).
+        t: f64,
+        /// Joint positions there.
+        q: Vec<f64>,
+    },
 }
 
 /// A change of contact mode, located in time.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ContactEvent {
+    /// Time of the change (s).
     pub t: f64,
+    /// The contact's name.
     pub contact: String,
+    /// Mode before.
     pub from: &'static str,
+    /// Mode after.
     pub to: &'static str,
     /// Kinetic energy lost at an impact (J), 0 otherwise.
     pub energy_loss: f64,
@@ -84,19 +160,28 @@ pub struct ContactEvent {
 
 /// The ODE of the braced motor-driven arm.
 pub struct System<'a, C: Controller> {
+    /// The robot.
     pub model: &'a Model,
+    /// The contacts of the braced points.
     pub contacts: &'a [Contact],
+    /// Options of the constrained dynamics.
     pub opts: ConstrainedOptions,
+    /// The controller giving the motor voltages.
     pub controller: C,
     /// Body and point of the hand, for the tracking quadratures.
     pub hand: Option<(usize, Vec3)>,
+    /// Workspace of the rigid-body algorithms.
     pub data: Data,
+    /// Workspace and results of the constrained dynamics at the last evaluation.
     pub cd: ConstrainedData,
+    /// Current mode of each contact.
     pub modes: Vec<Mode>,
+    /// Where each entry lies in the state vector.
     pub layout: Layout,
     q: DVector<f64>,
     qd: DVector<f64>,
     i: DVector<f64>,
+    /// Motor voltages of the last evaluation (V).
     pub u: DVector<f64>,
     /// Time of the last successful evaluation.
     pub last_t: f64,
@@ -109,14 +194,20 @@ pub struct System<'a, C: Controller> {
 /// Energy jumps of the state at impacts (inelastic, <= 0) and at projections (J), cumulative.
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
 pub struct Jumps {
+    /// Link kinetic energy lost at impacts (J, <= 0).
     pub impact_link: f64,
+    /// Rotor kinetic energy lost at impacts (J, <= 0).
     pub impact_rotor: f64,
+    /// Link kinetic energy changed by projections (J).
     pub projection_link: f64,
+    /// Rotor kinetic energy changed by projections (J).
     pub projection_rotor: f64,
+    /// Potential energy changed by projections (J).
     pub projection_potential: f64,
 }
 
 impl<'a, C: Controller> System<'a, C> {
+    /// The system of `model` with these contacts, options, controller and hand point (body, point in body coordinates) for the tracking quadratures; every buffer allocated.
     pub fn new(model: &'a Model, contacts: &'a [Contact], opts: ConstrainedOptions, controller: C, hand: Option<(usize, Vec3)>) -> Self {
         let n = model.nv();
         let modes = contacts
@@ -210,9 +301,13 @@ pub const EVENTS: usize = 3;
 /// Energies stored at one state (J).
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
 pub struct Energies {
+    /// Kinetic energy of the links (J).
     pub link_kinetic: f64,
+    /// Kinetic energy of the rotors, `J_m q-dot^2 / 2` summed (J).
     pub rotor_kinetic: f64,
+    /// Potential energy in gravity (J).
     pub potential: f64,
+    /// Magnetic energy of the motors, `L i^2 / 2` summed (J; 0 when quasi-static).
     pub magnetic: f64,
 }
 
@@ -291,12 +386,17 @@ impl<C: Controller> Rhs for System<'_, C> {
 /// Statistics and bookkeeping of a run.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct RunStats {
+    /// Accepted steps.
     pub steps: usize,
+    /// Rejected steps (adaptive).
     pub rejected: usize,
+    /// Evaluations of the dynamics.
     pub evaluations: usize,
+    /// Contact mode changes, in time order.
     pub events: Vec<ContactEvent>,
     /// Largest |C| (m) and |C-dot| (m/s) over the closed contacts, before any projection.
     pub max_gap: f64,
+    /// Largest |C-dot| (m/s).
     pub max_gap_rate: f64,
     /// Kinetic and potential energy jumps at impacts (<= 0) and at projections.
     pub jumps: Jumps,

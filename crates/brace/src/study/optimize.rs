@@ -52,6 +52,7 @@ impl Objective {
         Ok(Objective::Weighted(terms))
     }
 
+    /// The objective's name, as on the command line.
     pub fn name(&self) -> String {
         match self {
             Objective::Efficiency => "efficiency".into(),
@@ -90,6 +91,7 @@ impl Objective {
         }
     }
 
+    /// Whether the objective is maximised (efficiency) rather than minimised.
     pub fn maximises(&self) -> bool {
         matches!(self, Objective::Efficiency)
     }
@@ -104,8 +106,11 @@ fn efficiency_cost(eta: f64) -> f64 {
 /// A varied key and its bounds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Var {
+    /// Dotted scenario key.
     pub key: String,
+    /// Lower bound.
     pub lo: f64,
+    /// Upper bound.
     pub hi: f64,
 }
 
@@ -128,16 +133,22 @@ pub fn parse_var(spec: &str) -> Result<Var, String> {
 /// One evaluation of the objective.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Evaluation {
+    /// The variables' values.
     pub params: Vec<f64>,
+    /// The cost there (minimised).
     pub cost: f64,
 }
 
 /// Result of a minimisation.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Minimum {
+    /// The variables at the minimum.
     pub x: Vec<f64>,
+    /// The cost there.
     pub cost: f64,
+    /// Evaluations made.
     pub evaluations: usize,
+    /// The method that found it.
     pub method: String,
     /// Every evaluation in the order made (grid first).
     pub trace: Vec<Evaluation>,
@@ -284,15 +295,21 @@ pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid
 /// The optimum of a scenario parameter study.
 #[derive(Clone, Debug, Serialize)]
 pub struct ScenarioOptimum {
+    /// The objective's name.
     pub objective: String,
+    /// The varied keys and their bounds.
     pub vars: Vec<Var>,
+    /// The variables at the optimum.
     pub x: Vec<f64>,
     /// The objective at the optimum, in its own sign.
     pub value: f64,
+    /// Evaluations made.
     pub evaluations: usize,
+    /// The method that found it.
     pub method: String,
     /// (params, objective value in its own sign) of every evaluation.
     pub trace: Vec<(Vec<f64>, f64)>,
+    /// The summary of the run at the optimum.
     pub summary: Summary,
 }
 
@@ -431,6 +448,7 @@ pub fn pareto_axis(v: &Var, points: usize) -> Axis {
 /// no other point beats on both.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pareto {
+    /// The varied key.
     pub key: String,
     /// The variable's values (the axis of [`pareto_axis`]).
     pub xs: Vec<f64>,

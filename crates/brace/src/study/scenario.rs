@@ -18,7 +18,9 @@ use std::path::{Path as FsPath, PathBuf};
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 #[error("scenario {path}: {message}")]
 pub struct ScenarioError {
+    /// The scenario file.
     pub path: String,
+    /// What is wrong and how to fix it.
     pub message: String,
 }
 
@@ -26,7 +28,9 @@ pub struct ScenarioError {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
+    /// Names the output folder (default: the file's stem).
     pub name: Option<String>,
+    /// One line on what the scenario is.
     pub description: Option<String>,
     /// Robot file, relative to the scenario file.
     pub robot: String,
@@ -52,10 +56,14 @@ pub struct ScenarioFile {
     /// More braced points ("multi-elbow").
     #[serde(default)]
     pub extra_contacts: Vec<ContactSpec>,
+    /// The controller (`[controller]`).
     pub controller: ControllerSpec,
+    /// The hand's desired path (`[path]`).
     pub path: Path,
+    /// The integrator (`[integrator]`).
     pub integrator: Integrator,
     #[serde(default)]
+    /// Options of the constrained dynamics (`[dynamics]`).
     pub dynamics: ConstrainedOptions,
     /// Project positions and velocities onto the constraints after every step.
     #[serde(default)]
@@ -79,10 +87,13 @@ pub struct ScenarioFile {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadSpec {
+    /// Mass (kg).
     pub mass: f64,
     #[serde(default)]
+    /// Centre of mass (m).
     pub com: [f64; 3],
     #[serde(default)]
+    /// Inertia about the centre of mass, `[ixx, iyy, izz, ixy, ixz, iyz]` (kg m^2).
     pub inertia: [f64; 6],
     /// The link carrying it (default: the body of `controller.hand`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -98,7 +109,9 @@ fn default_margin() -> f64 {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// The initial pose (`[initial]`).
 pub struct Initial {
+    /// Joint positions (rad or m, `"0.25pi"` allowed).
     pub q: Vec<Num>,
 }
 
@@ -110,6 +123,7 @@ pub struct Initial {
 #[serde(deny_unknown_fields)]
 pub struct Brace {
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Where on the table the elbow sits (m, planar arm).
     pub x: Option<Num>,
     /// Coordinates on the contact's surface (m), axes as [`super::brace_at`] defines them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -132,6 +146,7 @@ fn minus_one() -> f64 {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// A braced contact (`[contact]`, `[[extra_contacts]]`).
 pub struct ContactSpec {
     /// `false` for the unbraced arm.
     #[serde(default = "yes")]
@@ -143,19 +158,23 @@ pub struct ContactSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The point in the body frame (m), with `body`.
     pub offset: Option<[f64; 3]>,
     /// Or: the point a fraction `along` of the way from `segment[0]` to `segment[1]` (two named
     /// points fixed on one body), so where on a link to lean is one continuous key.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segment: Option<[String; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Fraction of the way along `segment`.
     pub along: Option<f64>,
     /// Names the contact's columns (default: the point's name, the body's, or `A-B` of the segment).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     #[serde(default = "table")]
+    /// The surface (default: the paper's table y = 0).
     pub surface: Surface,
     #[serde(default = "paper_law")]
+    /// The contact law (default: the paper's).
     pub law: ContactLaw,
     /// Friction ratio f_t / f_n (the paper's K, Sec 4.2).
     #[serde(default = "default_mu")]
@@ -186,6 +205,7 @@ fn default_eps() -> f64 {
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// The controller (`[controller]`).
 pub struct ControllerSpec {
     /// Only `pd-voltage` (paper Eq 31).
     #[serde(rename = "type")]
@@ -201,6 +221,7 @@ pub struct ControllerSpec {
     #[serde(default = "elbow")]
     pub braced_point: String,
     #[serde(default = "hand")]
+    /// The point that follows the path (default `hand`).
     pub hand: String,
     /// Band inside the free links' workspace boundary where the IK target is pulled in smoothly
     /// (m); 0 clamps hard (infinite desired rates at the boundary).
@@ -211,6 +232,7 @@ pub struct ControllerSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ik_damping: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// See `ik_damping`.
     pub ik_sigma: Option<f64>,
     /// Stop the run when the hand falls this far (m) short of its target (default: 0.05 for
     /// spatial sub-chains, never for the planar pair, whose clamp is exact and reported).
@@ -234,8 +256,11 @@ fn hand() -> String {
 
 #[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
+/// PD gains: one for every joint or one per joint.
 pub enum Gains {
+    /// The same gain for every joint.
     All(f64),
+    /// One gain per joint.
     PerJoint(Vec<f64>),
 }
 
@@ -287,19 +312,28 @@ impl Gains {
 pub struct Scenario {
     /// Where it came from (labels errors and reports).
     pub source: String,
+    /// The file after overrides.
     pub file: ScenarioFile,
+    /// The robot file it names.
     pub robot_path: PathBuf,
+    /// The robot, locked joints merged and payload added.
     pub model: Model,
+    /// The contacts of the braced points.
     pub contacts: Vec<Contact>,
+    /// Initial joint positions.
     pub q0: nalgebra::DVector<f64>,
+    /// Position gains per joint (V/rad).
     pub kp: nalgebra::DVector<f64>,
+    /// Velocity gains per joint (V s/rad).
     pub kd: nalgebra::DVector<f64>,
+    /// The IK of Eq (34) over the free joints.
     pub ik: SubChainIk,
     /// Hand body and point.
     pub hand: (usize, Vec3),
     /// Largest shortfall of the path beyond reach at the nominal braced pose (m) and the fraction
     /// of sampled path times that are out of reach.
     pub reach_shortfall: f64,
+    /// See `reach_shortfall`.
     pub reach_fraction: f64,
     /// `hand_force` and `hand_torque` at the hand point.
     pub hand_wrench: Option<crate::contact::ExternalWrench>,
@@ -614,6 +648,7 @@ impl Scenario {
         })
     }
 
+    /// Whether a point of the arm is braced (some contact).
     pub fn is_braced(&self) -> bool {
         !self.contacts.is_empty()
     }
@@ -782,6 +817,7 @@ impl Robots {
         self.0.lock().unwrap_or_else(|e| e.into_inner()).len()
     }
 
+    /// Whether no robot file has been read.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -817,17 +853,21 @@ pub mod bounds {
     pub const MAX_GAIN: f64 = 1e6;
     /// RK4 step and adaptive largest step (s).
     pub const MIN_STEP: f64 = 1e-9;
+    /// See `MIN_STEP`.
     pub const MAX_STEP: f64 = 1.0;
     /// Adaptive tolerances.
     pub const MIN_TOL: f64 = 1e-14;
+    /// See `MIN_TOL`.
     pub const MAX_TOL: f64 = 1.0;
     /// Distances: reach_margin, controller.ik_soft_band (m).
     pub const MAX_MARGIN: f64 = 10.0;
     /// Payload mass (kg) and the size of each component of the hand force (N) and torque (N m).
     pub const MAX_PAYLOAD: f64 = 1e4;
+    /// See `MAX_PAYLOAD`.
     pub const MAX_HAND_FORCE: f64 = 1e6;
     /// Period of a periodic path (s): below a millisecond the desired rates overflow the dynamics.
     pub const MIN_PERIOD: f64 = 1e-3;
+    /// See `MIN_PERIOD`.
     pub const MAX_PERIOD: f64 = 1e6;
 }
 

@@ -18,7 +18,9 @@ use std::sync::Mutex;
 /// One swept key and its values (kept as text, written into the scenario as TOML values).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
+    /// Dotted scenario key.
     pub key: String,
+    /// Its values as TOML text.
     pub values: Vec<String>,
     /// Numeric values, when every value is a number (sorting, plotting, CSV).
     pub numbers: Option<Vec<f64>>,
@@ -95,7 +97,9 @@ fn fmt_num(x: f64) -> String {
 /// One point of the sweep: its index in the fixed order and the overrides that make it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Point {
+    /// Index in the sweep's fixed order.
     pub index: usize,
+    /// The overrides (key, TOML value) that make it.
     pub params: Vec<(String, String)>,
 }
 
@@ -110,7 +114,9 @@ pub fn points(axes: &[Axis]) -> Vec<Point> {
 /// A finished point: its parameters and the summary metrics.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Row {
+    /// Index in the sweep's fixed order.
     pub index: usize,
+    /// The overrides (key, TOML value) that made it.
     pub params: Vec<(String, String)>,
     /// Flat metric name -> value.
     pub metrics: Vec<(String, f64)>,
@@ -166,17 +172,32 @@ pub enum SweepError {
     /// A point that does not load (unknown key, wrong type, a pose out of reach).
     #[error("at {at} (point {index}): {source}")]
     Point {
+        /// The point's index.
         index: usize,
+        /// Its overrides, as text.
         at: String,
         #[source]
+        /// Why it does not load.
         source: ScenarioError,
     },
     /// A point whose simulation failed.
     #[error("point {index} ({at}): {message}")]
-    Run { index: usize, at: String, message: String },
+    Run {
+        /// The point's index.
+        index: usize,
+        /// Its overrides, as text.
+        at: String,
+        /// Why the run failed.
+        message: String,
+    },
     /// Reading or writing the sweep folder.
     #[error("{path}: {message}")]
-    Storage { path: String, message: String },
+    Storage {
+        /// The file or folder.
+        path: String,
+        /// What failed.
+        message: String,
+    },
     /// Shard folders that are not one complete sweep.
     #[error("{0}")]
     Merge(String),
@@ -212,9 +233,11 @@ pub const CHECK_ALL_UP_TO: usize = 20_000;
 /// costs nothing before it runs.
 #[derive(Clone, Debug)]
 pub struct Plan {
+    /// The scenario file.
     pub scenario: PathBuf,
     /// Overrides applied to every point before the point's own.
     pub base: Vec<(String, String)>,
+    /// The swept keys.
     pub axes: Vec<Axis>,
     total: usize,
     /// The scenario file's text, read by the first [`Plan::load`] (or its read error): the points
@@ -231,6 +254,7 @@ impl PartialEq for Plan {
 }
 
 impl Plan {
+    /// The plan of sweeping `axes` over `scenario` with `base` overrides; checks the axes.
     pub fn new(scenario: impl Into<PathBuf>, base: Vec<(String, String)>, axes: Vec<Axis>) -> Result<Plan, SweepError> {
         if axes.is_empty() {
             return Err(SweepError::Spec("nothing to sweep: give at least one KEY=VALUES".into()));
@@ -333,7 +357,9 @@ fn digits(axes: &[Axis], index: usize) -> Vec<usize> {
 /// Part `index` of `count` (1-based) of a sweep: the points `k` with `k % count == index - 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
+    /// Which part, from 1.
     pub index: usize,
+    /// Of how many.
     pub count: usize,
 }
 
@@ -356,6 +382,7 @@ impl Shard {
         Ok(Shard { index: i, count: n })
     }
 
+    /// Whether point `k` is in this shard.
     pub fn contains(&self, k: usize) -> bool {
         k % self.count == self.index - 1
     }
@@ -371,6 +398,7 @@ impl Shard {
         if total > first { (total - first).div_ceil(self.count) } else { 0 }
     }
 
+    /// Whether the shard is the whole sweep (1 of 1).
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }
@@ -400,6 +428,7 @@ pub struct Spec {
     pub format: u32,
     /// The scenario file as given on the command line.
     pub scenario: String,
+    /// The sweep's name (folder `sweep-NAME`).
     pub name: String,
     /// FNV-1a of the scenario file's bytes then the robot file's, in hex.
     pub files_fnv1a: String,
@@ -407,6 +436,7 @@ pub struct Spec {
     pub axes: Vec<(String, Vec<String>)>,
     /// Fixed overrides of every point.
     pub with: Vec<(String, String)>,
+    /// Number of points.
     pub points: usize,
     /// Absent for the whole sweep.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -457,11 +487,13 @@ impl Spec {
         None
     }
 
+    /// The plan the spec describes.
     pub fn plan(&self) -> Result<Plan, SweepError> {
         let axes = self.axes.iter().map(|(k, v)| Axis::from_sorted(k, v.clone())).collect();
         Plan::new(&self.scenario, self.with.clone(), axes)
     }
 
+    /// Read `DIR/sweep-spec.json`.
     pub fn read(dir: &Path) -> Result<Spec, SweepError> {
         let path = dir.join("sweep-spec.json");
         let text = std::fs::read_to_string(&path).map_err(|e| storage(&path, format!("{e}: not a brace sweep folder")))?;
@@ -487,6 +519,7 @@ pub struct Store {
 }
 
 impl Store {
+    /// Open (creating) the store under `dir`.
     pub fn open(dir: &Path) -> Result<Store, SweepError> {
         let points = dir.join("points");
         std::fs::create_dir_all(&points).map_err(|e| storage(&points, e))?;
