@@ -149,6 +149,7 @@ impl Layout {
     }
 
     /// Where quantity `q` lies in the state, if it is part of it (bounds checked).
+    #[inline]
     pub fn index(&self, q: Quantity) -> Option<usize> {
         use Quantity::*;
         let (n, k) = (self.n, self.k);
@@ -385,22 +386,58 @@ impl Columns {
         Layout { n: self.n, k: self.contacts, external: self.external }
     }
 
+    #[inline]
     fn contact_base(&self) -> usize {
         1 + 6 * self.n
     }
+    #[inline]
     fn point_base(&self) -> usize {
         self.contact_base() + ContactQuantity::ALL.len() * self.contacts
     }
+    #[inline]
     fn hand_base(&self) -> usize {
         self.point_base() + 3 * self.points
     }
+    #[inline]
     fn quadrature_base(&self) -> usize {
         self.hand_base() + HAND.len()
     }
+    #[inline]
     fn jump_base(&self) -> usize {
         let l = self.layout();
         self.quadrature_base() + l.quadrature_range().len()
     }
+
+    /// The columns of a per-joint family (`Quantity::Q`, `Quantity::Current`, ...), joint 0 first.
+    pub fn joint_columns(&self, family: fn(usize) -> Quantity) -> Range<usize> {
+        let start = self.index(family(0)).expect("a per-joint family");
+        start..start + self.n
+    }
+
+    /// The columns of contact `c`, in [`ContactQuantity::ALL`] order.
+    pub fn contact_columns(&self, c: usize) -> Range<usize> {
+        let start = self.index(Quantity::Contact(c, ContactQuantity::ALL[0])).expect("a recorded contact");
+        start..start + ContactQuantity::ALL.len()
+    }
+
+    /// The columns of point `p`, in [`Axis::ALL`] order.
+    pub fn point_columns(&self, p: usize) -> Range<usize> {
+        let start = self.index(Quantity::Point(p, Axis::X)).expect("a recorded point");
+        start..start + 3
+    }
+
+    /// The columns of the hand block, in [`Columns::HAND`] order.
+    pub fn hand_columns(&self) -> Range<usize> {
+        self.hand_base()..self.hand_base() + HAND.len()
+    }
+
+    /// The columns of the energy jumps, in [`EnergyJump::ALL`] order.
+    pub fn jump_columns(&self) -> Range<usize> {
+        self.jump_base()..self.jump_base() + EnergyJump::ALL.len()
+    }
+
+    /// The hand block's quantities in column order.
+    pub const HAND: [Quantity; 6] = HAND;
 
     /// The columns of the state's quadratures ([`Layout::quadrature_range`]), in state order.
     pub fn quadratures(&self) -> Range<usize> {
@@ -418,7 +455,9 @@ impl Columns {
     }
 
     /// The column of quantity `q`, or `None` if this recording has none (a joint, contact or
-    /// point beyond its count, the external work without an external wrench).
+    /// point beyond its count, the external work without an external wrench). Inlined: for a
+    /// quantity known where it is called, the column is a sum of block offsets.
+    #[inline]
     pub fn index(&self, q: Quantity) -> Option<usize> {
         use Quantity::*;
         let n = self.n;
@@ -436,7 +475,12 @@ impl Columns {
             Contact(c, cq) => self.contact_base() + ContactQuantity::ALL.len() * c + cq as usize,
             Point(p, _) if p >= self.points => return None,
             Point(p, a) => self.point_base() + 3 * p + a as usize,
-            HandXd | HandYd | Ex | Ey | IkClamped | IkShortfall => self.hand_base() + HAND.iter().position(|h| *h == q)?,
+            HandXd => self.hand_base(),
+            HandYd => self.hand_base() + 1,
+            Ex => self.hand_base() + 2,
+            Ey => self.hand_base() + 3,
+            IkClamped => self.hand_base() + 4,
+            IkShortfall => self.hand_base() + 5,
             Jump(j) => self.jump_base() + j as usize,
             // The quadratures are recorded as the state holds them.
             _ => self.quadrature_base() + l.index(q)? - 3 * n,
@@ -535,6 +579,29 @@ mod tests {
             for (i, q) in qs.iter().enumerate() {
                 assert_eq!(c.index(*q), Some(i), "{q:?} of {c:?}");
             }
+        }
+    }
+
+    #[test]
+    fn blocks_hold_their_quantities_in_order() {
+        for c in cases() {
+            let check = |r: Range<usize>, qs: Vec<Quantity>| {
+                assert_eq!(r.len(), qs.len());
+                for (i, q) in qs.into_iter().enumerate() {
+                    assert_eq!(c.index(q), Some(r.start + i), "{q:?} of {c:?}");
+                }
+            };
+            for f in [Quantity::Q as fn(usize) -> Quantity, Quantity::Qd, Quantity::Qdd, Quantity::Current, Quantity::Voltage, Quantity::Torque, Quantity::Work, Quantity::Electrical] {
+                check(c.joint_columns(f), (0..c.n).map(f).collect());
+            }
+            for k in 0..c.contacts {
+                check(c.contact_columns(k), ContactQuantity::ALL.iter().map(|&cq| Quantity::Contact(k, cq)).collect());
+            }
+            for p in 0..c.points {
+                check(c.point_columns(p), Axis::ALL.iter().map(|&a| Quantity::Point(p, a)).collect());
+            }
+            check(c.hand_columns(), Columns::HAND.to_vec());
+            check(c.jump_columns(), EnergyJump::ALL.iter().map(|&j| Quantity::Jump(j)).collect());
         }
     }
 

@@ -1,7 +1,7 @@
 //! The recorder: one row per output time, preallocated, so recording allocates nothing. Each
 //! row's entries are placed by [`Columns::index`], the one definition of the columns.
 
-use super::quantity::{Axis, Columns, ContactQuantity, EnergyJump, Quantity};
+use super::quantity::{Axis, Columns, ContactQuantity, Quantity};
 use super::System;
 use crate::algorithms::point_position;
 use crate::control::Controller;
@@ -109,7 +109,8 @@ impl Recorder {
         Recorder { columns, data: vec![], layout, contact_names, point_names }
     }
 
-    /// Append the row of `sys` at time `t`, state `y` (the workspace evaluated there).
+    /// Append the row of `sys` at time `t`, state `y` (the workspace evaluated there). Each
+    /// family of columns is written into the block [`Columns`] gives it, in its stated order.
     pub(super) fn record<C: Controller>(&mut self, sys: &System<'_, C>, t: f64, y: &DVector<f64>) {
         use Quantity::*;
         let cols = self.layout;
@@ -119,16 +120,14 @@ impl Recorder {
         // Within the reserved capacity: no allocation.
         self.data.resize(start + cols.len(), f64::NAN);
         let row = &mut self.data[start..];
-        let mut set = |q: Quantity, x: f64| row[cols.index(q).expect("a recorded quantity")] = x;
-        set(Time, t);
-        for k in 0..l.n {
-            set(Q(k), y[l.q(k)]);
-            set(Qd(k), y[l.qd(k)]);
-            set(Qdd(k), cd.qdd[k]);
-            set(Current(k), cd.current[k]);
-            set(Voltage(k), sys.u[k]);
-            set(Torque(k), cd.tau[k]);
-        }
+        row[cols.index(Time).expect("time is recorded")] = t;
+        let y = y.as_slice();
+        row[cols.joint_columns(Q)].copy_from_slice(&y[l.q_range()]);
+        row[cols.joint_columns(Qd)].copy_from_slice(&y[l.qd_range()]);
+        row[cols.joint_columns(Qdd)].copy_from_slice(cd.qdd.as_slice());
+        row[cols.joint_columns(Current)].copy_from_slice(cd.current.as_slice());
+        row[cols.joint_columns(Voltage)].copy_from_slice(sys.u.as_slice());
+        row[cols.joint_columns(Torque)].copy_from_slice(cd.tau.as_slice());
         for (c, (st, mode)) in cd.contacts.iter().zip(&sys.modes).enumerate() {
             let code = match mode {
                 crate::contact::Mode::Bilateral => 0.0,
@@ -136,28 +135,13 @@ impl Recorder {
                 crate::contact::Mode::Stick { .. } => 2.0,
                 crate::contact::Mode::Slip { .. } => 3.0,
             };
-            use ContactQuantity as K;
-            for (cq, x) in [
-                (K::Fn, st.f_n),
-                (K::Ft, st.f_t.norm()),
-                (K::FtX, st.f_t.x),
-                (K::FtY, st.f_t.y),
-                (K::FtZ, st.f_t.z),
-                (K::X, st.position.x),
-                (K::Y, st.position.y),
-                (K::Z, st.position.z),
-                (K::Gap, st.gap),
-                (K::SlipSpeed, st.slip_speed),
-                (K::Mode, code),
-            ] {
-                set(Contact(c, cq), x);
-            }
+            // In ContactQuantity::ALL order: Fn, Ft, FtX, FtY, FtZ, X, Y, Z, Gap, SlipSpeed, Mode.
+            let values = [st.f_n, st.f_t.norm(), st.f_t.x, st.f_t.y, st.f_t.z, st.position.x, st.position.y, st.position.z, st.gap, st.slip_speed, code];
+            row[cols.contact_columns(c)].copy_from_slice(&values);
         }
         for (i, p) in sys.model.points.iter().enumerate() {
             let x = point_position(&sys.data, p.body, &p.position);
-            set(Point(i, Axis::X), x.x);
-            set(Point(i, Axis::Y), x.y);
-            set(Point(i, Axis::Z), x.z);
+            row[cols.point_columns(i)].copy_from_slice(x.as_slice());
         }
         let (xd, yd, ex, ey) = match (sys.controller.hand_target(t), sys.hand) {
             (Some(target), Some((body, p))) => {
@@ -167,24 +151,13 @@ impl Recorder {
             _ => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
         };
         let status = sys.controller.status();
-        set(HandXd, xd);
-        set(HandYd, yd);
-        set(Ex, ex);
-        set(Ey, ey);
-        set(IkClamped, if status.clamped { 1.0 } else { 0.0 });
-        set(IkShortfall, status.shortfall);
-        let j = &sys.jumps;
-        for (which, x) in [
-            (EnergyJump::ImpactLink, j.impact_link),
-            (EnergyJump::ImpactRotor, j.impact_rotor),
-            (EnergyJump::ProjectionLink, j.projection_link),
-            (EnergyJump::ProjectionRotor, j.projection_rotor),
-            (EnergyJump::ProjectionPotential, j.projection_potential),
-        ] {
-            set(Quantity::Jump(which), x);
-        }
+        // In Columns::HAND order: HandXd, HandYd, Ex, Ey, IkClamped, IkShortfall.
+        row[cols.hand_columns()].copy_from_slice(&[xd, yd, ex, ey, if status.clamped { 1.0 } else { 0.0 }, status.shortfall]);
         // The quadratures, so that any interval's integrals are differences of two rows: recorded
         // as the state holds them (Columns::quadratures follows the state's order).
-        row[cols.quadratures()].copy_from_slice(&y.as_slice()[l.quadrature_range()]);
+        row[cols.quadratures()].copy_from_slice(&y[l.quadrature_range()]);
+        let j = &sys.jumps;
+        // In EnergyJump::ALL order.
+        row[cols.jump_columns()].copy_from_slice(&[j.impact_link, j.impact_rotor, j.projection_link, j.projection_rotor, j.projection_potential]);
     }
 }

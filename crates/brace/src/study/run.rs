@@ -49,11 +49,15 @@ pub fn run(s: &Scenario) -> Result<RunOutput, SimError> {
 
     let layout = sys.layout;
     let mut y = DVector::zeros(layout.len());
+    // (state entry, recorded column) of q, q-dot and i.
+    let col = |q: Quantity| rec.index(q).expect("a recorded quantity");
+    let entries: Vec<(usize, usize)> = (0..n)
+        .flat_map(|k| [(layout.q(k), col(Quantity::Q(k))), (layout.qd(k), col(Quantity::Qd(k))), (layout.current(k), col(Quantity::Current(k)))])
+        .collect();
+    let w = rec.columns.len();
     let mut energies = |row: usize| {
-        for k in 0..n {
-            y[layout.q(k)] = rec.value(row, Quantity::Q(k));
-            y[layout.qd(k)] = rec.value(row, Quantity::Qd(k));
-            y[layout.current(k)] = rec.value(row, Quantity::Current(k));
+        for &(e, c) in &entries {
+            y[e] = rec.data[row * w + c];
         }
         sys.energies(&y)
     };
