@@ -4,12 +4,14 @@
 //! environment (an elbow on a table), after "Energy Efficiency Rate Optimization of Bracing Robot".
 //!
 //! - [`spatial`]: 6D vectors, transforms and inertias (Featherstone's notation).
-//! - [`model`]: the constant [`Model`] and the preallocated [`Data`]; robot files (TOML, URDF).
+//! - [`model`]: the constant [`Model`] (with what the algorithms precompute from it) and the
+//!   preallocated [`Data`] workspace; robot files (TOML, URDF).
 //! - [`algorithms`]: kinematics, RNEA (Eq 27), mass matrix (unit-vector Eq 28-30 and CRBA), ABA,
 //!   energies, and the braced motor dynamics of Eq (20)-(25) ([`algorithms::constrained`]).
 //! - [`contact`]: surfaces, contact laws (the paper's, unilateral Coulomb) and modes.
 //! - [`control`], [`ik`], [`trajectory`]: the PD voltage law of Eq (31), the IK of Eq (34), paths.
-//! - [`sim`]: state, RK4 and Dormand-Prince with events, impacts, projection, the recorder.
+//! - [`sim`]: state, RK4 and Dormand-Prince with events, impacts, projection, the recorder; the
+//!   state and every recorded quantity typed once in [`sim::quantity`].
 //! - [`metrics`], [`study`]: summaries (Eq 33, 35-39), scenarios, sweeps and optimisation.
 
 #![warn(missing_docs)]
