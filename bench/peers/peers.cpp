@@ -14,10 +14,12 @@
 // barriers so nothing is hoisted out of the loop or dropped as dead.
 
 #include "peers.hpp"
+#include "peers_contact2.hpp"
 
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -86,7 +88,17 @@ struct Run10s {
   VectorXd q0;
 };
 
-std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs) {
+// The two-contact row (constrained_2c): a second contact point beside the first, both with their
+// plane offsets per state (kept out of peers.hpp for the same reason as Run10s).
+struct Contact2 {
+  bool on = false;
+  std::string link[2];
+  Eigen::Vector3d point[2];
+  int axis[2] = {2, 2};
+  std::vector<std::array<double, 2>> planes;
+};
+
+std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs, std::vector<Contact2> &twos) {
   std::ifstream f(path);
   if (!f) fail(std::string("cannot read ") + path);
   std::stringstream ss;
@@ -96,6 +108,7 @@ std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs) {
   int count = (int)t.number();
   std::vector<Robot> robots(count);
   runs.assign(count, Run10s{});
+  twos.assign(count, Contact2{});
   for (int ri = 0; ri < count; ++ri) {
     Robot &r = robots[ri];
     t.expect("robot");
@@ -132,6 +145,16 @@ std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs) {
     runs[ri].steps = (int)t.number();
     runs[ri].step = t.number();
     if (runs[ri].steps > 0) runs[ri].q0 = t.vector(r.nv);
+    t.expect("contact2");
+    Contact2 &two = twos[ri];
+    two.on = t.number() != 0.0;
+    if (two.on) {
+      for (int c = 0; c < 2; ++c) {
+        two.link[c] = t.word();
+        for (int i = 0; i < 3; ++i) two.point[c][i] = t.number();
+        two.axis[c] = (int)t.number();
+      }
+    }
     t.expect("states");
     int ns = (int)t.number();
     r.states.resize(ns);
@@ -142,12 +165,22 @@ std::vector<Robot> read_input(const char *path, std::vector<Run10s> &runs) {
       s.tau = t.vector(r.nv);
       s.tau_c = t.vector(r.nv);
       s.plane = t.number();
+      if (two.on) two.planes.push_back({t.number(), t.number()});
     }
   }
   return robots;
 }
 
 // ---- timing ----------------------------------------------------------------------------------
+
+// The calling thread's CPU time (ns). Every row is timed on it, not on the wall clock: on the
+// loaded 2-core machine a batch of a few milliseconds (Talos's constrained rows, the whole run) is
+// preempted whatever the median, and the wall clock counts the other processes' time.
+double thread_cpu_ns() {
+  timespec t;
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) fail("clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+  return t.tv_sec * 1e9 + t.tv_nsec;
+}
 
 template <class F>
 double time_op(int batches, int calls, int count, F &&f) {
@@ -159,28 +192,22 @@ double time_op(int batches, int calls, int count, F &&f) {
   std::vector<double> per_call;
   per_call.reserve(batches);
   for (int b = 0; b < batches; ++b) {
-    auto t0 = std::chrono::steady_clock::now();
+    double t0 = thread_cpu_ns();
     for (int c = 0; c < calls; ++c) {
       f(opaque(k));
       k = (k + 1) % count;
     }
-    auto t1 = std::chrono::steady_clock::now();
-    per_call.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / calls);
+    per_call.push_back((thread_cpu_ns() - t0) / calls);
   }
   std::sort(per_call.begin(), per_call.end());
   size_t m = per_call.size();
   return m % 2 ? per_call[m / 2] : 0.5 * (per_call[m / 2 - 1] + per_call[m / 2]);
 }
 
-// The same with the thread's CPU time (the whole-run row: a batch of milliseconds is preempted on a
-// loaded machine whatever the median; brace's side times its run the same way).
+// The whole-run row: one call is a whole run, no state cycling (brace's side times its run the same way).
 template <class F>
 double time_op_cpu(int batches, int calls, F &&f) {
-  auto cpu_ns = [] {
-    timespec t;
-    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) fail("clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    return t.tv_sec * 1e9 + t.tv_nsec;
-  };
+  auto cpu_ns = thread_cpu_ns;
   for (int c = 0; c < 5 * calls; ++c) f(opaque(0));
   std::vector<double> per_call;
   for (int b = 0; b < batches; ++b) {
@@ -289,8 +316,13 @@ struct MuJoCo {
 
 // ---- per robot -------------------------------------------------------------------------------
 
-void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
+void run_robot(Robot &r, const Run10s &run, const Contact2 &two, int batches, int calls, Json &out) {
   Pinocchio p(r);  // from here on r's vectors are in Pinocchio's joint order
+  std::unique_ptr<Braced2> b2;
+  if (two.on) {
+    if (two.planes.size() != r.states.size()) fail(r.name + ": contact2 planes for every state expected");
+    b2 = std::make_unique<Braced2>(p, two.link, two.point, two.axis);
+  }
   const int n = r.nv, count = (int)r.states.size();
   const std::vector<int> &perm = r.perm;
   std::unique_ptr<MuJoCo> mjp;
@@ -331,6 +363,15 @@ void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
     out.vec(qdd_c, perm);
     out.raw(",\"f_n\":");
     out.num(f_n);
+    if (b2) {
+      out.raw(",\"qdd_c2\":");
+      out.vec(b2->solve(s, two.planes[k].data()), perm);
+      out.raw(",\"f_n2\":[");
+      out.num(p.data.lambda_c[0]);
+      out.raw(",");
+      out.num(p.data.lambda_c[1]);
+      out.raw("]");
+    }
     if (!mjp) {
       out.raw("},\"mujoco\":null}");
       continue;
@@ -423,6 +464,15 @@ void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
     escape(p.constrained_literal(*s).data());
     escape(p.data.lambda_c.data());
   }));
+  double t_con2 = 0;
+  if (b2) {
+    t_con2 = report("pinocchio", "constrained_2c", time_op(batches, calls, count, [&](int k) {
+      const State *s = &st[k];
+      escape(s);
+      escape(b2->solve(*s, two.planes[k].data()).data());
+      escape(p.data.lambda_c.data());
+    }));
+  }
   double t_fwd = 0, t_step = 0, t_run = 0;
   if (mjp) {
     MuJoCo &mj = *mjp;
@@ -459,6 +509,10 @@ void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
   out.num(t_aba);
   out.raw(",\"constrained\":");
   out.num(t_con);
+  if (b2) {
+    out.raw(",\"constrained_2c\":");
+    out.num(t_con2);
+  }
   out.raw("}");
   if (mjp) {
     out.raw(",\"mujoco\":{\"forward\":");
@@ -481,7 +535,8 @@ void run_robot(Robot &r, const Run10s &run, int batches, int calls, Json &out) {
 int main(int argc, char **argv) {
   if (argc != 5) fail("usage: peers INPUT.txt OUTPUT.json BATCHES CALLS");
   std::vector<Run10s> runs;
-  std::vector<Robot> robots = read_input(argv[1], runs);
+  std::vector<Contact2> twos;
+  std::vector<Robot> robots = read_input(argv[1], runs, twos);
   const int batches = std::atoi(argv[3]), calls = std::atoi(argv[4]);
   if (batches < 0 || calls < 1) fail("BATCHES must be >= 0 (0: the numbers of the check only), CALLS positive");
   if (mj_version() != mjVERSION_HEADER) fail("libmujoco.so and mujoco.h versions differ");
@@ -494,7 +549,7 @@ int main(int argc, char **argv) {
   for (size_t i = 0; i < robots.size(); ++i) {
     if (i) out.raw(",");
     out.raw("\"" + robots[i].name + "\":");
-    run_robot(robots[i], runs[i], batches, calls, out);
+    run_robot(robots[i], runs[i], twos[i], batches, calls, out);
   }
   out.raw("}}\n");
   std::ofstream f(argv[2]);

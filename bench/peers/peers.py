@@ -62,6 +62,9 @@ ROBOTS = {
         "erd_urdf": "talos_data/robots/talos_full_v2.urdf",
         "sidecar_text": 'mimic = "independent"\n',
         "contact": {"link": "arm_left_5_link", "point": [0.0, 0.0, -0.1], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
+        # The two-contact row (constrained_2c): both forearms braced, the left as above and the
+        # right's point (0, 0, -0.1) of arm_right_5_link on its own plane z = const.
+        "contact2": {"link": "arm_right_5_link", "point": [0.0, 0.0, -0.1], "normal": [0.0, 0.0, 1.0], "plane_through_current_position": True},
     },
 }
 
@@ -151,11 +154,21 @@ def cmd_peer_input(args):
             f"mujoco {1 if spec.get('mujoco', True) else 0}",
             # The whole run (run_10s): steps, step (s) and the initial pose of brace's scenario; 0 steps: none.
             (f"run10s {b['run_10s']['steps']} {b['run_10s']['step']!r} {fmt(b['run_10s']['q0'])}" if "run_10s" in b else "run10s 0 0.0"),
-            f"states {len(spec['states'])}",
         ]
+        c2 = b.get("contact2")
+        if c2 is not None:
+            normal2 = c2["normal"]
+            axis2 = [i for i, x in enumerate(normal2) if x != 0.0]
+            if len(axis2) != 1 or normal2[axis2[0]] != 1.0:
+                sys.exit(f"peers: {name}: the peers take one world axis as the contact normal, got {normal2}")
+            lines.append(f"contact2 1 {c['link']} {fmt(c['point'])} {axis[0]} {c2['link']} {fmt(c2['point'])} {axis2[0]}")
+        else:
+            lines.append("contact2 0")
+        lines.append(f"states {len(spec['states'])}")
         for s, r in zip(spec["states"], b["states"]):
             plane = r["plane_point"][axis[0]]
-            lines.append(" ".join([fmt(s["q"]), fmt(s["v"]), fmt(s["a"]), fmt(s["tau"]), fmt(r["tau_link"]), repr(float(plane))]))
+            extra = [] if c2 is None else [repr(float(r["plane_point"][axis[0]])), repr(float(r["plane_point2"][axis2[0]]))]
+            lines.append(" ".join([fmt(s["q"]), fmt(s["v"]), fmt(s["a"]), fmt(s["tau"]), fmt(r["tau_link"]), repr(float(plane))] + extra))
     with open(args.out, "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -206,6 +219,13 @@ def compute_checks(brace, peers):
                 ("constrained qdd", "brace-pinocchio", bs["qdd_c"], pin["qdd_c"], TOL_CONSTRAINED),
                 ("constrained f_n", "brace-pinocchio", [bs["f_n"]], [pin["f_n"]], TOL_CONSTRAINED),
             ]
+            if "qdd_c2" in bs:  # both forearms braced: two contact rows
+                entries += [
+                    ("constrained qdd, 2 contacts", "brace-pinocchio", bs["qdd_c2"], pin["qdd_c2"], TOL_CONSTRAINED),
+                    ("constrained f_n, 2 contacts", "brace-pinocchio", bs["f_n2"], pin["f_n2"], TOL_CONSTRAINED),
+                ]
+                if bs["active_rows2"] != 2:
+                    sys.exit(f"peers: {name} state {k}: brace has {bs['active_rows2']} rows with two contacts, expected 2")
             if ps["mujoco"] is None:
                 entries = [e for e in entries if "mujoco" not in e[1]]
             for what, pair, x, ref, tol in entries:
@@ -250,6 +270,7 @@ OPS = [  # (op, peer, brace's timing)
     ("crba", "pinocchio", "crba"),
     ("aba", "pinocchio", "aba"),
     ("constrained", "pinocchio", "constrained"),
+    ("constrained_2c", "pinocchio", "constrained_2c"),
     ("forward", "mujoco", "constrained"),
     ("step_rk4", "mujoco", "step_rk4"),
     ("run_10s", "mujoco", "run_10s"),

@@ -7,7 +7,7 @@
 #    Eigen and urdfdom's headers (PyPI `cmeel-eigen`, `cmeel-urdfdom-headers`; the runtime wheels ship
 #    none), the URDFs of ur5, panda and talos (PyPI `example-robot-data`) and MuJoCo (PyPI `mujoco`: libmujoco.so and
 #    mujoco/include). Created once; reused while the pinned versions are installed.
-# 2. bench/peers/build/peers: peers.cpp (+ peers_{model,rnea,crba,aba,contact}.cpp), g++ -O3 -march=native;
+# 2. bench/peers/build/peers: peers.cpp (+ peers_{model,rnea,crba,aba,contact,contact2}.cpp), g++ -O3 -march=native;
 #    rebuilt only when a source or this script is newer than the binary.
 # 3. The same 64 states per robot (bench/peers/build/states.json), brace's numbers and timings
 #    (cargo bench -p brace --bench peers), the peers' numbers and timings (build/peers), a
@@ -71,7 +71,7 @@ done
 mkdir -p "$BUILD"
 BIN="$BUILD/peers"
 # Largest first: two at a time on two cores.
-SOURCES=("$HERE/peers_contact.cpp" "$HERE/peers_aba.cpp" "$HERE/peers_crba.cpp" "$HERE/peers_rnea.cpp" "$HERE/peers.cpp" "$HERE/peers_model.cpp")
+SOURCES=("$HERE/peers_contact.cpp" "$HERE/peers_contact2.cpp" "$HERE/peers_aba.cpp" "$HERE/peers_crba.cpp" "$HERE/peers_rnea.cpp" "$HERE/peers.cpp" "$HERE/peers_model.cpp")
 # The compile definitions of Pinocchio's CMake targets, minus PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION:
 # without it every timed algorithm is instantiated here and compiled with -march=native, instead
 # of being called from the wheel's generic (SSE2) precompiled instantiation.
@@ -87,14 +87,16 @@ CXXFLAGS=(-std=c++17 -O3 -march=native -DNDEBUG -DEIGEN_MAX_ALIGN_BYTES=16 -DEIG
   -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0 -Wno-deprecated-declarations
   -isystem "$CMEEL/include" -isystem "$CMEEL/include/eigen3" -isystem "$CMEEL/include/urdfdom_headers"
   -isystem "$MJDIR/include")
-# An object is stale when older than its source or peers.hpp, or when the flags or the venv changed.
+# An object is stale when older than its source, peers.hpp or (if it includes it) peers_contact2.hpp, or when the flags or the venv changed.
 flags_file="$BUILD/cxxflags.txt"
 flags_now="$(printf '%s\n' "${CXXFLAGS[@]}"; cat "$VENV/.peers-installed")"
 [[ -e "$flags_file" && "$(cat "$flags_file")" == "$flags_now" ]] || rm -f "$BUILD"/*.o
 stale=()
 for src in "${SOURCES[@]}"; do
   obj="$BUILD/$(basename "${src%.cpp}").o"
-  for dep in "$src" "$HERE/peers.hpp"; do
+  deps=("$src" "$HERE/peers.hpp")
+  grep -q '"peers_contact2.hpp"' "$src" && deps+=("$HERE/peers_contact2.hpp")
+  for dep in "${deps[@]}"; do
     if [[ ! -e "$obj" || "$dep" -nt "$obj" ]]; then stale+=("$src"); break; fi
   done
 done

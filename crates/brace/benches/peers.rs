@@ -23,7 +23,6 @@ use nalgebra::DVector;
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// RK4 step of the timed simulator step (the paper's 10 ms).
 const RK4_STEP: f64 = 0.01;
@@ -78,7 +77,9 @@ fn to_json(v: &DVector<f64>) -> Value {
 }
 
 /// Median over `batches` of the mean ns per call of `calls` calls of `f(k)`, `k` cycling through
-/// `count` states, after a warm-up of five batches.
+/// `count` states, after a warm-up of five batches. The clock is the thread's CPU time, as the
+/// peers' (peers.cpp): on the loaded 2-core machine a batch of milliseconds (Talos's constrained
+/// rows) is preempted whatever the median, and the wall clock counts the other processes' time.
 fn time_op(batches: usize, calls: usize, count: usize, mut f: impl FnMut(usize)) -> f64 {
     let mut k = 0usize;
     for _ in 0..5 * calls {
@@ -87,12 +88,12 @@ fn time_op(batches: usize, calls: usize, count: usize, mut f: impl FnMut(usize))
     }
     let mut per_call = Vec::with_capacity(batches);
     for _ in 0..batches {
-        let t0 = Instant::now();
+        let t0 = thread_cpu_ns();
         for _ in 0..calls {
             f(black_box(k));
             k = (k + 1) % count;
         }
-        per_call.push(t0.elapsed().as_nanos() as f64 / calls as f64);
+        per_call.push((thread_cpu_ns() - t0) / calls as f64);
     }
     per_call.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let m = per_call.len();
@@ -154,6 +155,32 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
     let modes = [Mode::Bilateral];
     let opts = ConstrainedOptions::default();
     let mut cd = ConstrainedData::new(&model, 1);
+    // The two-contact row (`contact2`: Talos with both forearms braced), the first contact and a
+    // second one on its own plane through its position.
+    let two = spec.get("contact2").map(|c2| {
+        let link2 = c2["link"].as_str().expect("contact2.link");
+        let body2 = model.body_index(link2).unwrap_or_else(|| panic!("{name}: no body {link2:?}"));
+        let (point2, normal2) = (vec3(&c2["point"]), vec3(&c2["normal"]));
+        assert!(c2["plane_through_current_position"].as_bool().unwrap_or(false), "{name}: contact2 takes the plane through the point");
+        let planes: Vec<Vec3> = states
+            .iter()
+            .map(|s| {
+                forward_kinematics(&model, &mut data, &s.q);
+                point_position(&data, body2, &point2)
+            })
+            .collect();
+        let contacts: Vec<[Contact; 2]> = contacts
+            .iter()
+            .zip(&planes)
+            .map(|(c1, p)| {
+                let surface = Surface::Plane { point: [p.x, p.y, p.z], normal: [normal2.x, normal2.y, normal2.z] };
+                [c1[0].clone(), Contact { name: "peer2".into(), body: body2, point: point2, surface, ..c1[0].clone() }]
+            })
+            .collect();
+        (link2.to_string(), body2, point2, normal2, planes, contacts)
+    });
+    let mut cd2 = ConstrainedData::new(&model, 2);
+    let modes2 = [Mode::Bilateral, Mode::Bilateral];
 
     // ---- numbers for the correctness check ----
     let mut records = Vec::with_capacity(count);
@@ -176,7 +203,7 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
             None => s.u[j],
         });
         let st = &cd.contacts[0];
-        records.push(json!({
+        let mut record = json!({
             "mass": (0..n).map(|r| (0..n).map(|col| mass[(r, col)]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
             "nle": to_json(&nle),
             "qdd": to_json(&qdd),
@@ -187,7 +214,16 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
             "qdd_c": to_json(&cd.qdd),
             "f_n": st.f_n,
             "active_rows": cd.active_rows(),
-        }));
+        });
+        if let Some((_, _, _, _, planes, contacts2)) = &two {
+            constrained_dynamics(&model, &mut data, &mut cd2, &contacts2[k], &modes2, &opts, &s.q, &s.v, &s.i, &s.u)
+                .unwrap_or_else(|e| panic!("{name}, state {k}, two contacts: {e}"));
+            record["plane_point2"] = json!([planes[k].x, planes[k].y, planes[k].z]);
+            record["qdd_c2"] = to_json(&cd2.qdd);
+            record["f_n2"] = json!([cd2.contacts[0].f_n, cd2.contacts[1].f_n]);
+            record["active_rows2"] = json!(cd2.active_rows());
+        }
+        records.push(record);
     }
 
     // ---- timings (none with --batches 0: the numbers of the check only) ----
@@ -198,11 +234,22 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
         if let Some(run) = &whole_run {
             out["run_10s"] = run.json.clone();
         }
+        put_contact2(&mut out, &two);
         return out;
     }
     // The shared part of every timed call: the robot, its states and contacts, the solver options.
     let bench = Bench { model: &model, states: &states, contacts: &contacts, modes: &modes, opts: &opts, batches, calls };
     time_ops(name, "", &bench, &mut data, true, &mut timings);
+    if let Some((_, _, _, _, _, contacts2)) = &two {
+        let ns = time_op(batches, calls, count, |k| {
+            let s = &states[k];
+            let r = constrained_dynamics(&model, &mut data, &mut cd2, black_box(&contacts2[k]), &modes2, &opts, black_box(&s.q), black_box(&s.v), black_box(&s.i), black_box(&s.u));
+            black_box(&r);
+            black_box(&cd2.qdd);
+        });
+        eprintln!("brace {name:>12} {:<12} {ns:9.1} ns", "constrained_2c");
+        timings.insert("constrained_2c".into(), json!(ns));
+    }
     // A planar robot runs the planar paths (algorithms/planar.rs); time the spatial algorithms on
     // it too, so the table's figures can be read against what a general engine does here.
     let mut spatial_timings = serde_json::Map::new();
@@ -217,9 +264,19 @@ fn run_robot(root: &Path, name: &str, spec: &Value, batches: usize, calls: usize
         out["run_10s"] = run.json.clone();
         out["timings"]["run_10s"] = json!(time_whole_run(name, run, batches, calls));
     }
+    put_contact2(&mut out, &two);
     out["planar"] = json!(data.is_planar());
     out["spatial_path_timings"] = Value::Object(spatial_timings);
     out
+}
+
+type Two = Option<(String, usize, Vec3, Vec3, Vec<Vec3>, Vec<[Contact; 2]>)>;
+
+/// The second contact of the two-contact row, for the peers.
+fn put_contact2(out: &mut Value, two: &Two) {
+    if let Some((link, body, p, nrm, _, _)) = two {
+        out["contact2"] = json!({ "link": link, "body": body, "point": [p.x, p.y, p.z], "normal": [nrm.x, nrm.y, nrm.z] });
+    }
 }
 
 /// The whole-run row (`run_10s`): a scenario's 10 s run at RK4 10 ms, everything

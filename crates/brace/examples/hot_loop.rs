@@ -1,6 +1,9 @@
 //! A fixed loop over one algorithm, for instruction counts under callgrind:
 //! `valgrind --tool=callgrind target/release/examples/hot_loop crba 100000 [paper-4link|arm7]`;
-//! `hot_loop run N` times N whole 10 s runs of Sec 4.1 at RK4 10 ms.
+//! `hot_loop run N` times N whole 10 s runs of Sec 4.1 at RK4 10 ms. The robot is a name in
+//! `scenarios/robots` or a URDF path, optionally followed by its sidecar's path (Talos, from
+//! example-robot-data: `hot_loop constrained2 1000 .../talos_full_v2.urdf bench/peers/build/talos.sidecar.toml`).
+//! `constrained2` has a second contact: on a tree, a point of the last body of another branch.
 
 use brace::algorithms::*;
 use brace::contact::{Contact, ContactLaw, Mode, Surface};
@@ -13,13 +16,21 @@ fn main() {
     let which = args.next().unwrap_or_else(|| "crba".into());
     let n_calls: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(100_000);
     let robot = args.next().unwrap_or_else(|| "paper-4link".into());
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/robots/{robot}.urdf"));
-    let model = brace::model::load_robot(&path).expect("robot");
+    let path = if robot.ends_with(".urdf") {
+        std::path::PathBuf::from(&robot)
+    } else {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/robots/{robot}.urdf"))
+    };
+    let sidecar = args.next().map(std::path::PathBuf::from);
+    let model = brace::model::load_robot_with_sidecar(&path, sidecar.as_deref()).expect("robot");
     let mut data = Data::new(&model);
     // The paper arm's elbow, or a point on the last link of another robot.
     let (body, point) = model.point("elbow").map_or((model.nv() - 1, brace::spatial::Vec3::new(0.1, 0.0, 0.05)), |p| (p.body, p.position));
     let contacts = [Contact { name: "elbow".into(), body, point, surface: Surface::table(0.0), law: ContactLaw::Paper, mu: 0.1, slip_eps: 0.01 }];
-    let mut cd = ConstrainedData::new(&model, 1);
+    // The second contact: the last body that the first one's body does not support nor is supported by.
+    let other = (0..model.nv()).rev().find(|&b| !model.supports(b, body) && !model.supports(body, b)).unwrap_or(0);
+    let contacts2 = [contacts[0].clone(), Contact { name: "other".into(), body: other, surface: Surface::table(0.3), ..contacts[0].clone() }];
+    let mut cd = ConstrainedData::new(&model, 2);
     let opts = ConstrainedOptions::default();
     let n = model.nv();
     let q = DVector::from_fn(n, |i, _| [0.7, -1.4, 2.2, -1.5, 0.4, 1.1, -0.8][i % 7]);
@@ -52,6 +63,11 @@ fn main() {
             "aba" => acc += aba(&model, &mut data, q, &v, &v)[0],
             "constrained" => {
                 constrained_dynamics(&model, &mut data, &mut cd, &contacts, &[Mode::Bilateral], &opts, q, &v, &v, &v).unwrap();
+                acc += cd.qdd[0];
+            }
+            "constrained2" => {
+                let modes = [Mode::Bilateral, Mode::Bilateral];
+                constrained_dynamics(&model, &mut data, &mut cd, &contacts2, &modes, &opts, q, &v, &v, &v).unwrap();
                 acc += cd.qdd[0];
             }
             other => panic!("unknown algorithm {other}"),

@@ -279,3 +279,59 @@ proptest! {
         prop_assert!((&tp - &ts).amax() <= 1e-11 * (hscale + scale * qdd.amax()), "rnea {} vs {}", tp, ts);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Two point contacts on a tree (two bodies, each on a plane through its point): the reduced
+    /// solve, which factors `M + J_m` over the tree's sparsity (`algorithms/tree_ldlt.rs`), gives
+    /// the augmented solve's dense LU answer, and the accelerations keep both points on their planes.
+    #[test]
+    fn two_contacts_on_a_tree_sparse_reduced_solve_equals_the_dense_augmented_one(
+        (model, q, qd, _qdd, tau) in tree_and_state(),
+        picks in (any::<prop::sample::Index>(), any::<prop::sample::Index>()),
+        mu in 0.0f64..0.5,
+    ) {
+        use brace::contact::{Contact, ContactLaw, Mode, Surface};
+        let n = model.nv();
+        prop_assume!(n >= 2);
+        let (b1, b2) = (picks.0.index(n), picks.1.index(n));
+        prop_assume!(b1 != b2);
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &q);
+        let p = Vec3::new(0.1, -0.05, 0.2);
+        let contact = |name: &str, body: usize, normal: [f64; 3]| {
+            let r = point_position(&data, body, &p);
+            Contact { name: name.into(), body, point: p, surface: Surface::Plane { point: [r.x, r.y, r.z], normal },
+                law: ContactLaw::Paper, mu, slip_eps: 1e-3 }
+        };
+        let contacts = [contact("a", b1, [0.0, 0.0, 1.0]), contact("b", b2, [0.0, 1.0, 0.0])];
+        let modes = [Mode::Bilateral, Mode::Bilateral];
+        let mut cd = ConstrainedData::new(&model, 2);
+        let reduced = ConstrainedOptions::default();
+        let augmented = ConstrainedOptions { solver: Solver::Augmented, ..reduced };
+        let current = DVector::zeros(n);
+        let r = constrained_dynamics(&model, &mut data, &mut cd, &contacts, &modes, &reduced, &q, &qd, &current, &tau);
+        let (qdd_r, lam_r, m_rows) = (cd.qdd.clone(), cd.lambda.clone(), cd.active_rows());
+        let a = constrained_dynamics(&model, &mut data, &mut cd, &contacts, &modes, &augmented, &q, &qd, &current, &tau);
+        // Dependent rows (both points moved by the same single joint, say) are singular for both.
+        prop_assume!(r.is_ok() && a.is_ok());
+        prop_assert_eq!(m_rows, 2);
+        let cond = {
+            let e = cd.mass.clone().symmetric_eigen().eigenvalues;
+            e.max() / e.min()
+        };
+        let scale = (1.0 + cd.qdd.amax()) * (1.0 + cond * 1e-6);
+        prop_assert!((&qdd_r - &cd.qdd).amax() <= 1e-9 * scale, "qdd {qdd_r} vs {}", cd.qdd);
+        let lscale = (1.0 + cd.lambda.amax()) * (1.0 + cond * 1e-6);
+        prop_assert!((lam_r.rows(0, 2) - cd.lambda.rows(0, 2)).amax() <= 1e-8 * lscale, "lambda {lam_r} vs {}", cd.lambda);
+        // Both points accelerate along their planes (J qdd + Jdot qd = 0 on the normals; the
+        // states start on the planes at the velocity the random qd gives, so Baumgarte's rate
+        // term stays in: n.a = -2 w n.v).
+        for (c, st) in cd.contacts.iter().enumerate() {
+            let want = -2.0 * reduced.baumgarte * st.gap_rate;
+            let got = st.normal.dot(&st.acceleration);
+            prop_assert!((got - want).abs() <= 1e-8 * (1.0 + want.abs()) * (1.0 + cond * 1e-6), "contact {c}: n.a {got} vs {want}");
+        }
+    }
+}

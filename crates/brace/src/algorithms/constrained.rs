@@ -17,6 +17,7 @@
 use super::mass_matrix::crba_from_kinematics;
 use super::rnea::bias_from_kinematics;
 use super::kinematics::point_jacobian_into;
+use super::tree_ldlt::{tree_ldlt_factor, tree_ldlt_solve, tree_ldlt_solve_pair, Ancestors};
 use super::{mass_matrix_unit_vector, point_bias_acceleration, point_position,
     point_velocity, update_kinematics, MotorInertia};
 use crate::contact::{tangent_basis, Contact, Mode};
@@ -153,6 +154,9 @@ pub struct ConstrainedData {
     kkt: DMatrix<f64>,
     kkt_rhs: DVector<f64>,
     perm: Vec<usize>,
+    /// The bodies' ancestor lists on a tree that is not a chain: the reduced solve factors
+    /// `M + J_m` over the tree's sparsity ([`super::tree_ldlt`]). None on a chain (dense `M`).
+    tree: Option<Ancestors>,
 }
 
 impl ConstrainedData {
@@ -187,6 +191,7 @@ impl ConstrainedData {
             kkt: DMatrix::zeros(big, big),
             kkt_rhs: DVector::zeros(big),
             perm: vec![0; big],
+            tree: (!model.is_chain()).then(|| Ancestors::new(&model.parents)),
         }
     }
 
@@ -525,10 +530,17 @@ fn contact_accelerations(cd: &mut ConstrainedData) {
     }
 }
 
+/// The reduced solve; on a tree that is not a chain (`cd.tree`) `M + J_m` is factored over the
+/// tree's sparsity instead of densely.
 fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError> {
     let m = cd.m;
     cd.chol.copy_from(&cd.mass);
-    ldlt_factor(&mut cd.chol, n).map_err(|row| DynamicsError::MassNotPositive { row })?;
+    let parents = cd.tree.as_ref();
+    match parents {
+        Some(p) => tree_ldlt_factor(&mut cd.chol, n, p),
+        None => ldlt_factor(&mut cd.chol, n),
+    }
+    .map_err(|row| DynamicsError::MassNotPositive { row })?;
     // z = A^-1 rhs into qdd; Y = A^-1 G.
     cd.qdd.copy_from(&cd.rhs);
     for r in 0..m {
@@ -538,9 +550,17 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
     let ld = cd.y.nrows();
     let y = cd.y.as_mut_slice();
     let (first, rest) = y.split_at_mut(ld.min(y.len()));
-    ldlt_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), if m > 0 { &mut first[..n] } else { &mut [] });
+    let first = if m > 0 { &mut first[..n] } else { &mut [] };
+    match parents {
+        Some(p) => tree_ldlt_solve_pair(&cd.chol, n, p, cd.qdd.as_mut_slice(), first),
+        None => ldlt_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), first),
+    }
     for r in 1..m {
-        ldlt_solve(&cd.chol, n, &mut rest[(r - 1) * ld..(r - 1) * ld + n]);
+        let col = &mut rest[(r - 1) * ld..(r - 1) * ld + n];
+        match parents {
+            Some(p) => tree_ldlt_solve(&cd.chol, n, p, col),
+            None => ldlt_solve(&cd.chol, n, col),
+        }
     }
     if m == 0 {
         return Ok(());

@@ -7,6 +7,7 @@ pub mod kinematics;
 pub mod mass_matrix;
 pub(crate) mod planar;
 pub mod rnea;
+pub mod tree_ldlt;
 
 pub use aba::aba;
 pub use kinematics::{
