@@ -6,7 +6,7 @@ use brace_report::paper::{interp, paper_positions};
 use brace_report::plot::{heat_map, line_chart, Series, Style};
 use crate::run::{overrides, write_atomic};
 use anyhow::{bail, Context, Result};
-use brace::study::sweep::{done_rows, parse_axis, run_points, to_csv, to_json, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
+use brace::study::sweep::{done_rows, parse_axis, read_rows, run_points, to_csv, to_json, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -75,9 +75,19 @@ pub fn run(a: Args) -> Result<()> {
     // larger one checks a sample (every value of every axis, the corners) once the estimate is
     // out, and every other point as it runs.
     let check_all = mine.len() <= CHECK_ALL_UP_TO;
-    let loaded = if check_all { Some(plan.load_all(&mine)?) } else { None };
     let default_dir = if shard.is_whole() { format!("sweep-{name}") } else { format!("sweep-{name}-shard-{}-of-{}", shard.index, shard.count) };
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(default_dir));
+    // Only the points still to run are loaded up front: those done were loaded, so checked, when
+    // they ran (a resume of a finished sweep of 10^4 points loaded them all again, 80 % of its
+    // time). Nothing is created before the check: the folder's rows are only read here.
+    let loaded = if check_all {
+        let before = done_rows(&plan, read_rows(&dir)?);
+        let todo: Vec<usize> = mine.iter().copied().filter(|k| !before.contains_key(k)).collect();
+        let scenarios = plan.load_all(&todo)?;
+        Some((todo, scenarios))
+    } else {
+        None
+    };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let spec = Spec::new(&plan, &first, shard)?;
     let spec_path = dir.join("sweep-spec.json");
@@ -95,7 +105,12 @@ pub fn run(a: Args) -> Result<()> {
     let mut done = done_rows(&plan, store.read()?);
     done.retain(|k, _| shard.contains(*k));
     let pending: Vec<usize> = mine.iter().copied().filter(|k| !done.contains_key(k)).collect();
-    let loaded: Option<Vec<_>> = loaded.map(|l| mine.iter().zip(l).filter(|(k, _)| !done.contains_key(k)).map(|(_, s)| s).collect());
+    let loaded: Option<Vec<_>> = match loaded {
+        Some((todo, l)) if todo == pending => Some(l),
+        // The folder changed between the two readings (another process finished points).
+        Some(_) => Some(plan.load_all(&pending)?),
+        None => None,
+    };
     let (head, tail) = match &loaded {
         Some(l) if !l.is_empty() => (Some(&l[..1]), Some(&l[1..])),
         _ => (None, None),
