@@ -18,5 +18,6 @@ pub mod files;
 pub mod paper;
 pub mod plot;
 pub mod study;
+pub mod study_anim;
 
 pub use error::{Context, Error, Result};

@@ -294,6 +294,7 @@ fn animation(runs: &Runs, dir: &Path) -> Result<()> {
                 ArmPose { label: "braced".into(), joints: arm_polyline(b, &mut data_b, row), colour: 0 },
                 ArmPose { label: "unbraced".into(), joints: arm_polyline(u, &mut data_u, row), colour: 1 },
             ],
+            marks: vec![],
         });
     }
     let (xd, yd) = (col(&b.out.recorder, "hand_xd"), col(&b.out.recorder, "hand_yd"));
@@ -309,7 +310,7 @@ fn animation(runs: &Runs, dir: &Path) -> Result<()> {
         y1 = y1.max(y);
     }
     let pad = 0.06;
-    let scene = Scene { desired: &desired, table_y: Some(0.0), markers: &markers, x_label: "x (m)", y_label: "y (m)" };
+    let scene = Scene { desired: &desired, table_y: Some(0.0), markers: &markers, x_label: "x (m)", y_label: "y (m)", ..Scene::default() };
     arm_animation(
         &dir.join("arm.gif"),
         "Sec 4.1, nominal reading: braced vs unbraced",

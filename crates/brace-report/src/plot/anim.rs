@@ -8,7 +8,7 @@
 use super::charts::draw_markers;
 use super::layout::*;
 use super::text::split_title;
-use super::{ArmPose, BITMAP, Frame, GIF_SIZE, LEGEND_PX, PALETTE, Result, Scene, Style, draw_err, palette};
+use super::{AnimPanel, ArmPose, BITMAP, Frame, GIF_SIZE, LEGEND_PX, Marker, PALETTE, Result, Scene, Style, draw_err, palette};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::borrow::Cow;
@@ -91,10 +91,9 @@ const ANIM_DESC_PX: u32 = 15;
 const ANIM_TITLE_PX: u32 = 16;
 const ANIM_LEGEND: LegendStyle = LegendStyle { px: LEGEND_PX - 2, horizontal: false };
 
-pub(super) fn write_animation(
-    path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32,
-) -> Result<()> {
-    // The view: the bounds if usable, else everything there is to show.
+/// The stage of one panel of `size` pixels: its view (the bounds if usable, else everything there
+/// is to show, widened to equal aspect), axes and legend.
+fn stage<'s>(title: &'s str, scene: &'s Scene<'s>, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), size: (u32, u32)) -> Result<Stage<'s>> {
     let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
     let points = || {
         frames
@@ -116,7 +115,7 @@ pub(super) fn write_animation(
             padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)?
         },
     };
-    let dims = (GIF_SIZE.0, GIF_SIZE.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
+    let dims = (size.0, size.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
     let (x_labels, y_labels) = (8, 8);
     let mut layout = axis_layout(view.x, view.y, x_labels, y_labels, ANIM_TICK_PX, ANIM_DESC_PX);
     for _ in 0..3 {
@@ -156,33 +155,46 @@ pub(super) fn write_animation(
         let mut v = view;
         place_legend(&samples, &mut v, layout.plot_px(dims), legend_size(&labels, ANIM_LEGEND), false)
     };
-    let stage = Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner };
+    Ok(Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner })
+}
 
-    let (w, h) = (GIF_SIZE.0 as usize, GIF_SIZE.1 as usize);
+/// Panels side by side, each [`GIF_SIZE`], one frame of every panel per GIF frame (the panels'
+/// frame lists have one length; a shorter one shows its last frame). `still`: a PNG of the last.
+pub(super) fn write_animation(path: &Path, panels: &[AnimPanel], frame_ms: u32, still: Option<&Path>) -> Result<()> {
+    let stages: Vec<Stage> = panels.iter().map(|p| stage(p.title, &p.scene, p.frames, p.bounds, GIF_SIZE)).collect::<Result<_>>()?;
+    let size = (GIF_SIZE.0 * panels.len().max(1) as u32, GIF_SIZE.1);
+    let (w, h) = (size.0 as usize, size.1 as usize);
     let file = std::fs::File::create(path).map_err(crate::error::io("creating", path))?;
     let mut gif = GifFrames::new(std::io::BufWriter::new(file), w, h)?;
     let delay_cs = ((frame_ms + 5) / 10).min(u16::MAX as u32) as u16;
     let mut rgb = vec![255u8; w * h * 3];
-    let mut traces: Vec<Vec<(f64, f64)>> = vec![];
-    for k in 0..frames.len().max(1) {
-        let frame = frames.get(k);
-        if let Some(f) = frame {
-            if traces.len() < f.arms.len() {
-                traces.resize(f.arms.len(), vec![]);
-            }
-            for (i, a) in f.arms.iter().enumerate() {
-                let hand = a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN));
-                traces[i].push(hand);
+    let mut traces: Vec<Vec<Vec<(f64, f64)>>> = vec![vec![]; panels.len()];
+    let n = panels.iter().map(|p| p.frames.len()).max().unwrap_or(0);
+    let draw = |root: DrawingArea<BitMapBackend, Shift>, k: usize, traces: &[Vec<Vec<(f64, f64)>>]| -> Result<()> {
+        let areas = if panels.len() == 1 { vec![root.clone()] } else { root.split_evenly((1, panels.len())) };
+        for ((a, st), (p, tr)) in areas.iter().zip(&stages).zip(panels.iter().zip(traces)) {
+            draw_frame(a, st, p.frames.get(k.min(p.frames.len().saturating_sub(1))), tr)?;
+        }
+        root.present().map_err(draw_err)
+    };
+    for k in 0..n.max(1) {
+        for (p, tr) in panels.iter().zip(traces.iter_mut()) {
+            if let Some(f) = p.frames.get(k) {
+                if tr.len() < f.arms.len() {
+                    tr.resize(f.arms.len(), vec![]);
+                }
+                for (i, a) in f.arms.iter().enumerate() {
+                    tr[i].push(a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN)));
+                }
             }
         }
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, GIF_SIZE).into_drawing_area();
-            draw_frame(&root, &stage, frame, &traces)?;
-            root.present().map_err(draw_err)?;
-        }
+        draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(), k, &traces)?;
         gif.frame(&rgb, delay_cs)?;
     }
     gif.finish()?;
+    if let Some(still) = still {
+        draw(BitMapBackend::new(still, size).into_drawing_area(), n.saturating_sub(1), &traces)?;
+    }
     Ok(())
 }
 
@@ -210,6 +222,10 @@ fn draw_frame<DB: DrawingBackend>(
     };
     label_axes(&body, &chart, view, &ax, ink)?;
 
+    // A filled outline (a table top seen in projection) under everything.
+    if st.scene.outline.len() > 2 {
+        chart.draw_series(std::iter::once(Polygon::new(st.scene.outline.to_vec(), RGBColor(228, 228, 228).filled()))).map_err(draw_err)?;
+    }
     // The table: hatching below a thick grey line.
     if let Some(ty) = st.scene.table_y.filter(|y| y.is_finite() && *y >= view.y.0 && *y <= view.y.1) {
         let plot = chart.plotting_area().strip_coord_spec();
@@ -260,6 +276,10 @@ fn draw_frame<DB: DrawingBackend>(
         }
     }
     draw_markers(&body, &mut chart, st.scene.markers, view, ink)?;
+    if let Some(f) = frame.filter(|f| !f.marks.is_empty()) {
+        let marks: Vec<Marker> = f.marks.iter().map(|(l, x, y)| Marker { label: l, x: *x, y: *y }).collect();
+        draw_markers(&body, &mut chart, &marks, view, ink)?;
+    }
     let entries: Vec<(&str, Glyph)> = st.legend.iter().map(|(l, g)| (l.as_str(), *g)).collect();
     draw_legend(&chart, st.corner, &entries, ANIM_LEGEND, ink)?;
     Ok(())

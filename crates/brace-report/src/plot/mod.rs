@@ -150,6 +150,17 @@ pub struct ArmPose {
 pub struct Frame {
     pub t: f64,
     pub arms: Vec<ArmPose>,
+    /// Labelled points of this frame only (e.g. a braced point and its cone usage).
+    pub marks: Vec<(String, f64, f64)>,
+}
+
+/// One panel of [`animation_panels`]: its title, scene, frames and view bounds (as [`arm_animation`]).
+#[derive(Clone, Copy, Debug)]
+pub struct AnimPanel<'a> {
+    pub title: &'a str,
+    pub scene: Scene<'a>,
+    pub frames: &'a [Frame],
+    pub bounds: ([f64; 2], [f64; 2]),
 }
 
 /// The static part of an [`arm_animation`].
@@ -161,13 +172,15 @@ pub struct Scene<'a> {
     pub table_y: Option<f64>,
     /// Labelled points, e.g. the elbow's bracing points.
     pub markers: &'a [Marker<'a>],
+    /// A closed polygon filled light grey under everything (a table top in projection).
+    pub outline: &'a [(f64, f64)],
     pub x_label: &'a str,
     pub y_label: &'a str,
 }
 
 impl Default for Scene<'_> {
     fn default() -> Self {
-        Self { desired: &[], table_y: None, markers: &[], x_label: "x (m)", y_label: "y (m)" }
+        Self { desired: &[], table_y: None, markers: &[], outline: &[], x_label: "x (m)", y_label: "y (m)" }
     }
 }
 
@@ -260,8 +273,15 @@ pub fn arm_animation(
 ) -> Result<()> {
     text::ensure_fonts()?;
     create_parent(path)?;
-    anim::write_animation(path, title, scene, frames, bounds, frame_ms)
-        .with_context(|| format!("writing {}", path.display()))
+    animation_panels(path, &[AnimPanel { title, scene: *scene, frames, bounds }], frame_ms, None)
+}
+
+/// [`arm_animation`] of several panels side by side (each 640x480), e.g. an oblique and a top view
+/// of a spatial arm projected; `still` also writes the last frame as a PNG.
+pub fn animation_panels(path: &Path, panels: &[AnimPanel], frame_ms: u32, still: Option<&Path>) -> Result<()> {
+    text::ensure_fonts()?;
+    create_parent(path)?;
+    anim::write_animation(path, panels, frame_ms, still).with_context(|| format!("writing {}", path.display()))
 }
 
 // ---------------------------------------------------------------------------------------------

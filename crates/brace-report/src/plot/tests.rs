@@ -205,6 +205,7 @@ fn plot_degenerate_data_does_not_panic() {
             ArmPose { label: "a".into(), joints: vec![], colour: 0 },
             ArmPose { label: "b".into(), joints: vec![(f64::NAN, 0.0), (5.0, 5.0), (50.0, 0.0)], colour: 1 },
         ],
+        marks: vec![],
     }];
     arm_animation(&g, "x", &Scene::default(), &frames, ([0.0, 1.0], [0.0, 1.0]), 50).unwrap();
     assert_eq!(decode_gif(&std::fs::read(&g).unwrap()).len(), 1);
@@ -230,6 +231,7 @@ fn example_frames(n: usize) -> Vec<Frame> {
                     ArmPose { label: "arm".into(), joints: vec![(0.0, 0.0), elbow, wrist, hand], colour: 0 },
                     ArmPose { label: "bracing arm".into(), joints: braced, colour: 1 },
                 ],
+                marks: vec![],
             }
         })
         .collect()
