@@ -96,25 +96,12 @@ const ANIM_LEGEND: LegendStyle = LegendStyle { px: LEGEND_PX - 2, horizontal: fa
 fn stage<'s>(title: &'s str, scene: &'s Scene<'s>, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), size: (u32, u32)) -> Result<Stage<'s>> {
     let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
     let points = || {
-        frames
-            .iter()
-            .flat_map(|f| f.arms.iter().flat_map(|a| a.joints.iter().copied()))
-            .chain(scene.desired.iter().copied())
-            .chain(scene.markers.iter().map(|m| (m.x, m.y)))
-            .filter(|p| p.0.is_finite() && p.1.is_finite())
+        let arms = frames.iter().flat_map(|f| f.arms.iter().flat_map(|a| a.joints.iter().copied()));
+        arms.chain(scene.desired.iter().copied()).chain(scene.markers.iter().map(|m| (m.x, m.y))).filter(|p| p.0.is_finite() && p.1.is_finite())
     };
-    let mut view = View {
-        x: if valid(bounds.0) {
-            (bounds.0[0], bounds.0[1])
-        } else {
-            padded_range(finite_extent(points().map(|p| p.0)), 0.05)?
-        },
-        y: if valid(bounds.1) {
-            (bounds.1[0], bounds.1[1])
-        } else {
-            padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)?
-        },
-    };
+    let x = if valid(bounds.0) { (bounds.0[0], bounds.0[1]) } else { padded_range(finite_extent(points().map(|p| p.0)), 0.05)? };
+    let y = if valid(bounds.1) { (bounds.1[0], bounds.1[1]) } else { padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)? };
+    let mut view = View { x, y };
     let dims = (size.0, size.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
     let (x_labels, y_labels) = (8, 8);
     let mut layout = axis_layout(view.x, view.y, x_labels, y_labels, ANIM_TICK_PX, ANIM_DESC_PX);
@@ -180,9 +167,7 @@ pub(super) fn write_animation(path: &Path, panels: &[AnimPanel], frame_ms: u32, 
     for k in 0..n.max(1) {
         for (p, tr) in panels.iter().zip(traces.iter_mut()) {
             if let Some(f) = p.frames.get(k) {
-                if tr.len() < f.arms.len() {
-                    tr.resize(f.arms.len(), vec![]);
-                }
+                tr.resize(tr.len().max(f.arms.len()), vec![]);
                 for (i, a) in f.arms.iter().enumerate() {
                     tr[i].push(a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN)));
                 }
@@ -198,9 +183,7 @@ pub(super) fn write_animation(path: &Path, panels: &[AnimPanel], frame_ms: u32, 
     Ok(())
 }
 
-fn draw_frame<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>],
-) -> Result<()> {
+fn draw_frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>]) -> Result<()> {
     let ink = BITMAP;
     let view = &st.view;
     root.fill(&WHITE).map_err(draw_err)?;
@@ -209,18 +192,7 @@ fn draw_frame<DB: DrawingBackend>(
         _ => st.title.to_string(),
     };
     let body = split_title(root, &heading, ANIM_TITLE_PX, ink)?;
-    let mut chart = st.layout.build(&body, view)?;
-    draw_grid(&mut chart, 8, 8, true)?;
-    let ax = AxisText {
-        x: Some((8, st.scene.x_label)),
-        y: Some((8, st.scene.y_label)),
-        y_right: false,
-        tick_px: ANIM_TICK_PX,
-        desc_px: ANIM_DESC_PX,
-        y_area: st.layout.y_area,
-        x_area: st.layout.x_area,
-    };
-    label_axes(&body, &chart, view, &ax, ink)?;
+    let mut chart = st.layout.axes(&body, view, Some((8, st.scene.x_label)), (8, st.scene.y_label), true, (ANIM_TICK_PX, ANIM_DESC_PX), ink)?;
 
     // A filled outline (a table top seen in projection) under everything.
     if st.scene.outline.len() > 2 {
@@ -229,10 +201,8 @@ fn draw_frame<DB: DrawingBackend>(
     // The table: hatching below a thick grey line.
     if let Some(ty) = st.scene.table_y.filter(|y| y.is_finite() && *y >= view.y.0 && *y <= view.y.1) {
         let plot = chart.plotting_area().strip_coord_spec();
-        let base = plot.get_base_pixel();
         let (pw, ph) = plot.dim_in_pixel();
-        let (pw, ph) = (pw as i32, ph as i32);
-        let py = chart.backend_coord(&(view.x.0, ty)).1 - base.1;
+        let (pw, ph, py) = (pw as i32, ph as i32, chart.backend_coord(&(view.x.0, ty)).1 - plot.get_base_pixel().1);
         let depth = 12.min(ph - py);
         let hatch = RGBColor(160, 160, 160).stroke_width(1);
         let mut x = 0;
@@ -252,12 +222,8 @@ fn draw_frame<DB: DrawingBackend>(
             }
             x += 8;
         }
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(view.x.0, ty), (view.x.1, ty)],
-                RGBColor(110, 110, 110).stroke_width(4),
-            )))
-            .map_err(draw_err)?;
+        let line = PathElement::new(vec![(view.x.0, ty), (view.x.1, ty)], RGBColor(110, 110, 110).stroke_width(4));
+        chart.draw_series(std::iter::once(line)).map_err(draw_err)?;
     }
 
     let dash = RGBColor(60, 60, 60).stroke_width(2);
@@ -295,26 +261,18 @@ fn draw_arm<DB: DrawingBackend>(chart: &mut Chart2d<DB>, arm: &ArmPose, view: &V
         if !(p.0.is_finite() && p.1.is_finite() && view.contains(p)) {
             continue;
         }
-        let res = if i == 0 {
-            // The base: a dark square.
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled()),
-            ))
+        // The base a dark square, the hand a dot, the joints rings.
+        if i == 0 {
+            chart.draw_series(std::iter::once(EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled())))
         } else if i + 1 == n {
             chart.draw_series(std::iter::once(Circle::new(p, 5, c.filled())))
         } else {
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(p) + Circle::new((0, 0), 4, WHITE.filled()) + Circle::new((0, 0), 4, c.stroke_width(2)),
-            ))
-        };
-        res.map_err(draw_err)?;
+            chart.draw_series(std::iter::once(EmptyElement::at(p) + Circle::new((0, 0), 4, WHITE.filled()) + Circle::new((0, 0), 4, c.stroke_width(2))))
+        }
+        .map_err(draw_err)?;
     }
     Ok(())
 }
-
-// ---------------------------------------------------------------------------------------------
-// GIF encoding
-// ---------------------------------------------------------------------------------------------
 
 /// Palette index meaning "unchanged since the previous frame".
 pub(super) const GIF_TRANSPARENT: u8 = 255;
@@ -349,22 +307,17 @@ pub(super) fn gif_palette() -> &'static GifPalette {
             }
         }
         debug_assert!(colours.len() <= GIF_TRANSPARENT as usize);
-        let lut = (0..1usize << 15)
-            .map(|k| {
-                let rgb = [((k >> 10) & 31) << 3 | 4, ((k >> 5) & 31) << 3 | 4, (k & 31) << 3 | 4];
-                let d = |c: &[u8; 3]| {
-                    let e = |i: usize| c[i] as i32 - rgb[i] as i32;
-                    2 * e(0) * e(0) + 4 * e(1) * e(1) + 3 * e(2) * e(2)
-                };
-                (0..colours.len()).min_by_key(|&i| d(&colours[i])).unwrap_or(0) as u8
-            })
-            .collect();
+        // Nearest by a weighted squared distance (green counts most, as the eye sees it).
+        let nearest = |k: usize| {
+            let rgb = [((k >> 10) & 31) << 3 | 4, ((k >> 5) & 31) << 3 | 4, (k & 31) << 3 | 4];
+            let d = |c: &[u8; 3]| (0..3).map(|i| [2, 4, 3][i] * (c[i] as i32 - rgb[i] as i32).pow(2)).sum::<i32>();
+            (0..colours.len()).min_by_key(|&i| d(&colours[i])).unwrap_or(0) as u8
+        };
+        let lut = (0..1usize << 15).map(nearest).collect();
         GifPalette { colours, lut }
     })
 }
 
-/// A looping GIF89a written frame by frame: each frame is mapped through [`gif_palette`] and only
-/// its changed rectangle is stored, unchanged pixels inside it transparent.
 /// A looping GIF written frame by frame: each frame is mapped through [`gif_palette`] and only
 /// its changed rectangle is stored, unchanged pixels inside it transparent.
 pub(super) struct GifFrames<W: Write> {
@@ -414,22 +367,11 @@ impl<W: Write> GifFrames<W> {
         }
         let transparent = !self.first;
         let (cur, prev) = (&self.cur, &self.prev);
-        let pixels: Vec<u8> = (y0..y1)
-            .flat_map(|y| (x0..x1).map(move |x| y * w + x))
-            .map(|i| if transparent && cur[i] == prev[i] { GIF_TRANSPARENT } else { cur[i] })
-            .collect();
+        let pixels: Vec<u8> = (y0..y1).flat_map(|y| (x0..x1).map(move |x| y * w + x)).map(|i| if transparent && cur[i] == prev[i] { GIF_TRANSPARENT } else { cur[i] }).collect();
         // Keep the previous frame under this one; its unchanged pixels show through.
-        let frame = gif::Frame {
-            delay: delay_cs,
-            dispose: gif::DisposalMethod::Keep,
-            transparent: transparent.then_some(GIF_TRANSPARENT),
-            left: x0 as u16,
-            top: y0 as u16,
-            width: (x1 - x0) as u16,
-            height: (y1 - y0) as u16,
-            buffer: Cow::Owned(pixels),
-            ..gif::Frame::default()
-        };
+        let (left, top, width, height) = (x0 as u16, y0 as u16, (x1 - x0) as u16, (y1 - y0) as u16);
+        let (dispose, transparent) = (gif::DisposalMethod::Keep, transparent.then_some(GIF_TRANSPARENT));
+        let frame = gif::Frame { delay: delay_cs, dispose, transparent, left, top, width, height, buffer: Cow::Owned(pixels), ..gif::Frame::default() };
         self.enc.write_frame(&frame)?;
         std::mem::swap(&mut self.cur, &mut self.prev);
         self.first = false;

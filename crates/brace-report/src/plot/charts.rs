@@ -2,10 +2,7 @@
 
 use super::layout::*;
 use super::text::{Txt, put_text, split_title, text_size};
-use super::{
-    AXIS, DESC_PX, Figure, Ink, MARKER_PX, Marker, PANEL_TITLE_PX, Result, Series, Style, TICK_PX, TITLE_PX, draw_err,
-    palette,
-};
+use super::{AXIS, DESC_PX, Figure, Ink, MARKER_PX, Marker, PANEL_TITLE_PX, Result, Series, Style, TICK_PX, TITLE_PX, draw_err, palette};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -31,24 +28,12 @@ impl Figure for LinesFigure<'_, '_> {
         if self.panels.is_empty() {
             return Ok(());
         }
-        let areas: Vec<_> = body
-            .split_evenly((self.panels.len(), 1))
-            .into_iter()
-            .zip(&self.panels)
-            .map(|(a, spec)| match spec.title {
-                Some(t) => split_title(&a, t, PANEL_TITLE_PX, ink),
-                None => Ok(a),
-            })
-            .collect::<Result<_>>()?;
+        let titled = |(a, spec): (DrawingArea<DB, Shift>, &PanelSpec)| spec.title.map_or(Ok(a.clone()), |t| split_title(&a, t, PANEL_TITLE_PX, ink));
+        let areas: Vec<_> = body.split_evenly((self.panels.len(), 1)).into_iter().zip(&self.panels).map(titled).collect::<Result<_>>()?;
         // Stacked panels share one y label width, so their plots line up.
         let mut y_area = 0;
         for pass in 0..3 {
-            let plans = self
-                .panels
-                .iter()
-                .zip(&areas)
-                .map(|(spec, a)| plan_line_panel(spec, a.dim_in_pixel(), y_area))
-                .collect::<Result<Vec<_>>>()?;
+            let plans = self.panels.iter().zip(&areas).map(|(spec, a)| plan_line_panel(spec, a.dim_in_pixel(), y_area)).collect::<Result<Vec<_>>>()?;
             let widest = plans.iter().map(|p| p.layout.y_area).max().unwrap_or(0);
             if plans.iter().all(|p| p.layout.y_area == widest) || pass == 2 {
                 for ((spec, area), plan) in self.panels.iter().zip(&areas).zip(&plans) {
@@ -80,8 +65,7 @@ pub(super) fn plan_line_panel(spec: &PanelSpec, dims: (u32, u32), y_area_min: u3
         }
     }
     let runs: Vec<Vec<Vec<(f64, f64)>>> = spec.series.iter().map(|s| finite_runs(s.x, s.y)).collect();
-    let markers: Vec<(f64, f64)> =
-        spec.markers.iter().map(|m| (m.x, m.y)).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let markers: Vec<(f64, f64)> = spec.markers.iter().map(|m| (m.x, m.y)).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     let all = || runs.iter().flatten().flatten().chain(&markers).copied();
     let x_ext = finite_extent(all().map(|p| p.0));
     let y_ext = finite_extent(all().map(|p| p.1));
@@ -123,34 +107,13 @@ pub(super) fn plan_line_panel(spec: &PanelSpec, dims: (u32, u32), y_area_min: u3
     Ok(LinePlan { runs, view, layout, corner, legend_style })
 }
 
-pub(super) fn draw_line_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, spec: &PanelSpec, plan: &LinePlan, ink: Ink,
-) -> Result<()> {
+pub(super) fn draw_line_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, spec: &PanelSpec, plan: &LinePlan, ink: Ink) -> Result<()> {
     let LinePlan { runs, view, layout, corner, legend_style } = plan;
-    let (view, layout, corner, x_labels) = (*view, *layout, *corner, LINE_X_LABELS);
     let show_legend = spec.series.len() > 1;
-    let area = area.clone();
-    let mut chart = layout.build(&area, &view)?;
-    draw_grid(&mut chart, x_labels, spec.y_labels, true)?;
-    let ax = AxisText {
-        x: Some((x_labels, spec.x_label)),
-        y: Some((spec.y_labels, spec.y_label)),
-        y_right: false,
-        tick_px: TICK_PX,
-        desc_px: DESC_PX,
-        y_area: layout.y_area,
-        x_area: layout.x_area,
-    };
-    label_axes(&area, &chart, &view, &ax, ink)?;
-
+    let mut chart = layout.axes(area, view, Some((LINE_X_LABELS, spec.x_label)), (spec.y_labels, spec.y_label), true, (TICK_PX, DESC_PX), ink)?;
     // A zero line helps with signed quantities (errors, torques).
     if view.y.0 < 0.0 && view.y.1 > 0.0 && !spec.equal_aspect {
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(view.x.0, 0.0), (view.x.1, 0.0)],
-                RGBColor(150, 150, 150).stroke_width(1),
-            )))
-            .map_err(draw_err)?;
+        zero_line(&mut chart, view, RGBColor(150, 150, 150))?;
     }
 
     let mut entries = vec![];
@@ -159,65 +122,48 @@ pub(super) fn draw_line_panel<DB: DrawingBackend>(
         draw_styled_runs(&mut chart, s_runs, s.style, colour)?;
         entries.push((s.label, Glyph::Line(s.style, colour)));
     }
-    draw_markers(&area, &mut chart, spec.markers, &view, ink)?;
+    draw_markers(area, &mut chart, spec.markers, view, ink)?;
     if show_legend {
-        draw_legend(&chart, corner, &entries, *legend_style, ink)?;
+        draw_legend(&chart, *corner, &entries, *legend_style, ink)?;
     }
     Ok(())
 }
 
-pub(super) fn draw_styled_runs<DB: DrawingBackend>(
-    chart: &mut Chart2d<DB>, runs: &[Vec<(f64, f64)>], style: Style, colour: RGBColor,
-) -> Result<()> {
+/// A horizontal line at y = 0 across the view.
+fn zero_line<DB: DrawingBackend>(chart: &mut Chart2d<DB>, view: &View, colour: RGBColor) -> Result<()> {
+    chart.draw_series(std::iter::once(PathElement::new(vec![(view.x.0, 0.0), (view.x.1, 0.0)], colour.stroke_width(1)))).map_err(draw_err)?;
+    Ok(())
+}
+
+pub(super) fn draw_styled_runs<DB: DrawingBackend>(chart: &mut Chart2d<DB>, runs: &[Vec<(f64, f64)>], style: Style, colour: RGBColor) -> Result<()> {
     let line = colour.stroke_width(2);
     for run in runs {
         let pts = run.iter().copied();
         match style {
-            Style::Solid | Style::Dashed | Style::Dotted if run.len() == 1 => {
-                chart.draw_series(pts.map(|p| Circle::new(p, 2, colour.filled()))).map_err(draw_err)?;
-            }
-            Style::Solid => {
-                chart.draw_series(LineSeries::new(pts, line)).map_err(draw_err)?;
-            }
-            Style::Dashed => {
-                chart.draw_series(DashedLineSeries::new(pts, 9, 6, line)).map_err(draw_err)?;
-            }
-            Style::Dotted => {
-                chart
-                    .draw_series(DottedLineSeries::new(pts, 0, 7, move |c| Circle::new(c, 1.5, colour.filled())))
-                    .map_err(draw_err)?;
-            }
-            Style::Points => {
-                chart.draw_series(pts.map(|p| Circle::new(p, 2.5, colour.filled()))).map_err(draw_err)?;
-            }
+            Style::Solid | Style::Dashed | Style::Dotted if run.len() == 1 => chart.draw_series(pts.map(|p| Circle::new(p, 2, colour.filled()))),
+            Style::Solid => chart.draw_series(LineSeries::new(pts, line)),
+            Style::Dashed => chart.draw_series(DashedLineSeries::new(pts, 9, 6, line)),
+            Style::Dotted => chart.draw_series(DottedLineSeries::new(pts, 0, 7, move |c| Circle::new(c, 1.5, colour.filled()))),
+            Style::Points => chart.draw_series(pts.map(|p| Circle::new(p, 2.5, colour.filled()))),
         }
+        .map_err(draw_err)?;
     }
     Ok(())
 }
 
 /// Black triangles with their labels beside them (to the left in the right quarter).
-pub(super) fn draw_markers<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, chart: &mut Chart2d<DB>, markers: &[Marker], view: &View, ink: Ink,
-) -> Result<()> {
+pub(super) fn draw_markers<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &mut Chart2d<DB>, markers: &[Marker], view: &View, ink: Ink) -> Result<()> {
     let shown: Vec<&Marker> = markers.iter().filter(|m| view.contains((m.x, m.y))).collect();
     chart.draw_series(shown.iter().map(|m| TriangleMarker::new((m.x, m.y), 7, BLACK.filled()))).map_err(draw_err)?;
     let base = area.get_base_pixel();
     for m in shown {
         let (px, py) = chart.backend_coord(&(m.x, m.y));
         let (px, py) = (px - base.0, py - base.1);
-        let t = Txt::new(MARKER_PX);
-        if view.normalise((m.x, m.y)).0 > 0.75 {
-            put_text(area, m.label, t.at(HPos::Right, VPos::Bottom), (px - 9, py - 3), ink)?;
-        } else {
-            put_text(area, m.label, t.at(HPos::Left, VPos::Bottom), (px + 9, py - 3), ink)?;
-        }
+        let (h, dx) = if view.normalise((m.x, m.y)).0 > 0.75 { (HPos::Right, -9) } else { (HPos::Left, 9) };
+        put_text(area, m.label, Txt::new(MARKER_PX).at(h, VPos::Bottom), (px + dx, py - 3), ink)?;
     }
     Ok(())
 }
-
-// ---------------------------------------------------------------------------------------------
-// Grouped bars
-// ---------------------------------------------------------------------------------------------
 
 pub(super) struct BarFigure<'s> {
     pub title: &'s str,
@@ -237,10 +183,7 @@ impl Figure for BarFigure<'_> {
         if !span.is_finite() {
             bail!("bar values {lo:e} .. {hi:e} are too large to plot");
         }
-        let mut view = View {
-            x: (-0.5, n as f64 - 0.5),
-            y: (if lo < 0.0 { lo - 0.06 * span } else { 0.0 }, if hi > 0.0 { hi + 0.06 * span } else { 0.0 }),
-        };
+        let mut view = View { x: (-0.5, n as f64 - 0.5), y: (if lo < 0.0 { lo - 0.06 * span } else { 0.0 }, if hi > 0.0 { hi + 0.06 * span } else { 0.0 }) };
         if view.y.1 <= view.y.0 {
             view.y.1 = view.y.0 + 1.0;
         }
@@ -278,18 +221,7 @@ impl Figure for BarFigure<'_> {
             layout.y_area = axis_layout((0.0, 1.0), view.y, 2, y_labels, TICK_PX, DESC_PX).y_area;
         }
 
-        let mut chart = layout.build(&area, &view)?;
-        draw_grid(&mut chart, 0, y_labels, false)?;
-        let ax = AxisText {
-            x: None,
-            y: Some((y_labels, self.y_label)),
-            y_right: false,
-            tick_px: TICK_PX,
-            desc_px: DESC_PX,
-            y_area: layout.y_area,
-            x_area: layout.x_area,
-        };
-        label_axes(&area, &chart, &view, &ax, ink)?;
+        let mut chart = layout.axes(&area, &view, None, (y_labels, self.y_label), false, (TICK_PX, DESC_PX), ink)?;
 
         let mut entries = vec![];
         for (k, (label, vals)) in self.groups.iter().enumerate() {
@@ -302,9 +234,7 @@ impl Figure for BarFigure<'_> {
             entries.push((*label, Glyph::Bar(colour)));
         }
         if view.y.0 < 0.0 {
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![(view.x.0, 0.0), (view.x.1, 0.0)], AXIS.stroke_width(1))))
-                .map_err(draw_err)?;
+            zero_line(&mut chart, &view, AXIS)?;
         }
 
         // Category names centred under their clusters, shrunk to fit their slot.
@@ -314,8 +244,7 @@ impl Figure for BarFigure<'_> {
         let base = area.get_base_pixel();
         for (c, name) in self.categories.iter().enumerate() {
             let (bx, by) = chart.backend_coord(&(c as f64, view.y.0));
-            let t = Txt::new(px).at(HPos::Center, VPos::Top);
-            put_text(&area, name, t, (bx - base.0, by - base.1 + 9), ink)?;
+            put_text(&area, name, Txt::new(px).at(HPos::Center, VPos::Top), (bx - base.0, by - base.1 + 9), ink)?;
         }
         if show_legend {
             draw_legend(&chart, corner, &entries, legend_style(&labels, layout.plot_px(dims)), ink)?;
@@ -324,22 +253,10 @@ impl Figure for BarFigure<'_> {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Heat map
-// ---------------------------------------------------------------------------------------------
-
 /// Viridis at 10 evenly spaced stops.
 pub(super) const VIRIDIS: [(u8, u8, u8); 10] = [
-    (0x44, 0x01, 0x54),
-    (0x48, 0x28, 0x78),
-    (0x3e, 0x49, 0x89),
-    (0x31, 0x68, 0x8e),
-    (0x26, 0x82, 0x8e),
-    (0x1f, 0x9e, 0x89),
-    (0x35, 0xb7, 0x79),
-    (0x6e, 0xce, 0x58),
-    (0xb5, 0xde, 0x2b),
-    (0xfd, 0xe7, 0x25),
+    (0x44, 0x01, 0x54), (0x48, 0x28, 0x78), (0x3e, 0x49, 0x89), (0x31, 0x68, 0x8e), (0x26, 0x82, 0x8e),
+    (0x1f, 0x9e, 0x89), (0x35, 0xb7, 0x79), (0x6e, 0xce, 0x58), (0xb5, 0xde, 0x2b), (0xfd, 0xe7, 0x25),
 ];
 
 pub(super) fn viridis(t: f64) -> RGBColor {
@@ -408,54 +325,22 @@ impl Figure for HeatFigure<'_> {
         let mut layout = axis_layout(view.x, view.y, x_labels, y_labels, TICK_PX, DESC_PX);
         layout.right = layout.right.max(20);
         let mut chart = layout.build(&main, &view)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_labels(x_labels)
-            .y_labels(y_labels)
-            .x_label_formatter(&|_| String::new())
-            .y_label_formatter(&|_| String::new())
-            .axis_style(AXIS)
-            .draw()
-            .map_err(draw_err)?;
-        let ax = AxisText {
-            x: Some((x_labels, self.x_label)),
-            y: Some((y_labels, self.y_label)),
-            y_right: false,
-            tick_px: TICK_PX,
-            desc_px: DESC_PX,
-            y_area: layout.y_area,
-            x_area: layout.x_area,
-        };
+        let blank = |_: &f64| String::new();
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_mesh().x_labels(x_labels).y_labels(y_labels).x_label_formatter(&blank).y_label_formatter(&blank).axis_style(AXIS).draw().map_err(draw_err)?;
+        let ax = AxisText::new(Some((x_labels, self.x_label)), Some((y_labels, self.y_label)), &layout, (TICK_PX, DESC_PX));
         label_axes(&main, &chart, &view, &ax, ink)?;
-        let cell = |t: f64| {
-            if t.is_finite() { viridis((t - z0) / (z1 - z0)) } else { RGBColor(215, 215, 215) }
-        };
+        let cell = |t: f64| if t.is_finite() { viridis((t - z0) / (z1 - z0)) } else { RGBColor(215, 215, 215) };
         let (xe, ye) = (&self.x_edges, &self.y_edges);
-        let cells = self.z.iter().enumerate().flat_map(|(j, row)| {
-            row.iter()
-                .enumerate()
-                .map(move |(i, &v)| Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], cell(v).filled()))
-        });
+        let cells = self.z.iter().enumerate().flat_map(|(j, row)| row.iter().enumerate().map(move |(i, &v)| Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], cell(v).filled())));
         chart.draw_series(cells).map_err(draw_err)?;
 
         // The colour bar: a chart of width 1 over z0..z1 with its axis on the right.
         let mut cb = ChartBuilder::on(&side);
-        cb.margin_top(layout.top)
-            .margin_bottom(layout.bottom + layout.x_area)
-            .margin_left(10)
-            .margin_right(0)
-            .set_label_area_size(LabelAreaPosition::Right, cb_area);
+        cb.margin_top(layout.top).margin_bottom(layout.bottom + layout.x_area).margin_left(10).margin_right(0).set_label_area_size(LabelAreaPosition::Right, cb_area);
         let mut bar = cb.build_cartesian_2d(0.0..1.0, z0..z1).map_err(draw_err)?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(z_labels)
-            .y_label_formatter(&|_| String::new())
-            .set_tick_mark_size(LabelAreaPosition::Right, 5)
-            .axis_style(AXIS)
-            .draw()
-            .map_err(draw_err)?;
+        let mut mesh = bar.configure_mesh();
+        mesh.disable_mesh().disable_x_axis().y_labels(z_labels).y_label_formatter(&blank).set_tick_mark_size(LabelAreaPosition::Right, 5).axis_style(AXIS).draw().map_err(draw_err)?;
         let steps = 128;
         bar.draw_series((0..steps).map(|k| {
             let a = z0 + (z1 - z0) * k as f64 / steps as f64;
@@ -464,17 +349,8 @@ impl Figure for HeatFigure<'_> {
         }))
         .map_err(draw_err)?;
         bar.draw_series(std::iter::once(Rectangle::new([(0.0, z0), (1.0, z1)], AXIS.stroke_width(1)))).map_err(draw_err)?;
-        let cb_view = View { x: (0.0, 1.0), y: (z0, z1) };
-        let ax = AxisText {
-            x: None,
-            y: Some((z_labels, self.z_label)),
-            y_right: true,
-            tick_px: TICK_PX,
-            desc_px: DESC_PX,
-            y_area: cb_area,
-            x_area: 0,
-        };
-        label_axes(&side, &bar, &cb_view, &ax, ink)?;
+        let ax = AxisText { y_right: true, y_area: cb_area, x_area: 0, ..AxisText::new(None, Some((z_labels, self.z_label)), &layout, (TICK_PX, DESC_PX)) };
+        label_axes(&side, &bar, &View { x: (0.0, 1.0), y: (z0, z1) }, &ax, ink)?;
         Ok(())
     }
 }

@@ -82,10 +82,6 @@ pub(super) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
     runs
 }
 
-// ---------------------------------------------------------------------------------------------
-// Layout, axes, legends
-// ---------------------------------------------------------------------------------------------
-
 /// Pixel layout of one chart inside its area: margins and label-area sizes.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Layout {
@@ -104,35 +100,32 @@ impl Layout {
         (w.max(10.0), h.max(10.0))
     }
     pub fn build<'a, DB: DrawingBackend>(&self, area: &'a DrawingArea<DB, Shift>, view: &View) -> Result<Chart2d<'a, DB>> {
-        ChartBuilder::on(area)
-            .margin_top(self.top)
-            .margin_right(self.right)
-            .margin_left(self.left)
-            .margin_bottom(self.bottom)
-            .x_label_area_size(self.x_area)
-            .y_label_area_size(self.y_area)
-            .build_cartesian_2d(view.x.0..view.x.1, view.y.0..view.y.1)
-            .map_err(draw_err)
+        let mut b = ChartBuilder::on(area);
+        b.margin_top(self.top).margin_right(self.right).margin_left(self.left).margin_bottom(self.bottom);
+        b.x_label_area_size(self.x_area).y_label_area_size(self.y_area).build_cartesian_2d(view.x.0..view.x.1, view.y.0..view.y.1).map_err(draw_err)
+    }
+
+    /// The chart on `area` with its grid (`x_grid`: vertical lines too), ticks and axis labels:
+    /// `x` and `y` are (number of labels, title), `px` the tick and title text sizes.
+    #[allow(clippy::too_many_arguments)]
+    pub fn axes<'a, DB: DrawingBackend>(
+        &self, area: &'a DrawingArea<DB, Shift>, view: &View, x: Option<(usize, &str)>, y: (usize, &str), x_grid: bool, px: (u32, u32), ink: Ink,
+    ) -> Result<Chart2d<'a, DB>> {
+        let mut chart = self.build(area, view)?;
+        draw_grid(&mut chart, x.map_or(0, |x| x.0), y.0, x_grid)?;
+        label_axes(area, &chart, view, &AxisText::new(x, Some(y), self, px), ink)?;
+        Ok(chart)
     }
 }
 
 /// Layout for an axis pair with tick labels over the given ranges.
-pub(super) fn axis_layout(
-    x: (f64, f64), y: (f64, f64), x_labels: usize, y_labels: usize, tick_px: u32, desc_px: u32,
-) -> Layout {
+pub(super) fn axis_layout(x: (f64, f64), y: (f64, f64), x_labels: usize, y_labels: usize, tick_px: u32, desc_px: u32) -> Layout {
     let tick_h = text_size("0123456789", tick_px).1;
     let desc_h = text_size("Ag", desc_px).1;
     let scale = tick_px as f64 / TICK_PX as f64;
     let y_w = (max_tick_width(y.0, y.1, y_labels) as f64 * scale) as u32;
     let x_w = (max_tick_width(x.0, x.1, x_labels) as f64 * scale) as u32;
-    Layout {
-        top: tick_h / 2 + 6,
-        right: (x_w / 2 + 8).max(16),
-        left: 8,
-        bottom: 6,
-        x_area: tick_h + desc_h + 24,
-        y_area: y_w + 14 + desc_h + 12,
-    }
+    Layout { top: tick_h / 2 + 6, right: (x_w / 2 + 8).max(16), left: 8, bottom: 6, x_area: tick_h + desc_h + 24, y_area: y_w + 14 + desc_h + 12 }
 }
 
 /// A range pair.
@@ -170,19 +163,11 @@ pub(super) type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf6
 
 /// Grid lines and tick marks without labels (plotters would draw the labels with misplaced
 /// glyphs; [`label_axes`] draws them).
-pub(super) fn draw_grid<DB: DrawingBackend>(
-    chart: &mut Chart2d<DB>, x_labels: usize, y_labels: usize, x_grid: bool,
-) -> Result<()> {
+pub(super) fn draw_grid<DB: DrawingBackend>(chart: &mut Chart2d<DB>, x_labels: usize, y_labels: usize, x_grid: bool) -> Result<()> {
     let blank = |_: &f64| String::new();
     let mut mesh = chart.configure_mesh();
-    mesh.x_labels(x_labels)
-        .y_labels(y_labels)
-        .x_label_formatter(&blank)
-        .y_label_formatter(&blank)
-        .bold_line_style(GRID)
-        .light_line_style(GRID_LIGHT)
-        .max_light_lines(4)
-        .axis_style(AXIS);
+    mesh.x_labels(x_labels).y_labels(y_labels).x_label_formatter(&blank).y_label_formatter(&blank);
+    mesh.bold_line_style(GRID).light_line_style(GRID_LIGHT).max_light_lines(4).axis_style(AXIS);
     if !x_grid {
         mesh.disable_x_mesh();
     }
@@ -204,16 +189,20 @@ pub(super) struct AxisText<'s> {
     pub x_area: u32,
 }
 
-pub(super) fn label_axes<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, chart: &Chart2d<DB>, view: &View, ax: &AxisText, ink: Ink,
-) -> Result<()> {
+impl<'s> AxisText<'s> {
+    /// Labels left and below, the label areas of `layout`, text sizes `px` = (ticks, titles).
+    pub fn new(x: Option<(usize, &'s str)>, y: Option<(usize, &'s str)>, layout: &Layout, px: (u32, u32)) -> Self {
+        Self { x, y, y_right: false, tick_px: px.0, desc_px: px.1, y_area: layout.y_area, x_area: layout.x_area }
+    }
+}
+
+pub(super) fn label_axes<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart2d<DB>, view: &View, ax: &AxisText, ink: Ink) -> Result<()> {
     let base = area.get_base_pixel();
     let plot = chart.plotting_area().strip_coord_spec();
     let pb = plot.get_base_pixel();
     let (pw, ph) = plot.dim_in_pixel();
     let (rx, ry, pw, ph) = (pb.0 - base.0, pb.1 - base.1, pw as i32, ph as i32);
-    let tick = Txt::new(ax.tick_px);
-    let desc = Txt::new(ax.desc_px);
+    let (tick, desc) = (Txt::new(ax.tick_px), Txt::new(ax.desc_px));
     if let Some((n, title)) = ax.x {
         let f = tick_formatter(view.x.0, view.x.1, n);
         for v in ticks(view.x.0, view.x.1, n) {
@@ -253,19 +242,13 @@ pub(super) enum Glyph {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Corner {
-    UpperRight,
-    UpperLeft,
-    LowerRight,
-    LowerLeft,
-    UpperMiddle,
-    LowerMiddle,
-}
+pub(super) enum Corner { UpperRight, UpperLeft, LowerRight, LowerLeft, UpperMiddle, LowerMiddle }
 
 pub(super) const LEGEND_PAD: f64 = 7.0;
 pub(super) const LEGEND_GLYPH: f64 = 28.0;
 pub(super) const LEGEND_GAP: f64 = 6.0;
 pub(super) const LEGEND_INSET: f64 = 6.0;
+pub(super) const LEGEND_COL_GAP: f64 = 16.0;
 
 pub(super) fn legend_row(px: u32) -> f64 {
     (px as f64 * 1.45).round()
@@ -277,8 +260,6 @@ pub(super) struct LegendStyle {
     pub px: u32,
     pub horizontal: bool,
 }
-
-pub(super) const LEGEND_COL_GAP: f64 = 16.0;
 
 /// Legend box size in pixels and each entry's (glyph x, row centre y) inside it.
 pub(super) fn legend_slots(labels: &[&str], ls: LegendStyle) -> ((f64, f64), Vec<(f64, f64)>) {
@@ -338,16 +319,12 @@ pub(super) fn sample_polylines(runs: &[Vec<(f64, f64)>], view: &View, points_onl
 /// The legend corner covering the fewest samples (normalised plot coordinates), with some
 /// clearance. If every corner covers data and `may_widen`, the y range is widened upwards so the
 /// top band is free and the legend goes top right.
-pub(super) fn place_legend(
-    samples: &[(f64, f64)], view: &mut View, plot_px: (f64, f64), legend: (f64, f64), may_widen: bool,
-) -> Corner {
+pub(super) fn place_legend(samples: &[(f64, f64)], view: &mut View, plot_px: (f64, f64), legend: (f64, f64), may_widen: bool) -> Corner {
     use Corner::*;
     let (lw, lh) = (legend.0 / plot_px.0, legend.1 / plot_px.1);
     let (ix, iy) = (LEGEND_INSET / plot_px.0, LEGEND_INSET / plot_px.1);
     let (cx, cy) = (8.0 / plot_px.0, 8.0 / plot_px.1);
-    let count = |x0: f64, y0: f64| {
-        samples.iter().filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy).count()
-    };
+    let count = |x0: f64, y0: f64| samples.iter().filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy).count();
     let cands = [
         (UpperRight, 1.0 - ix - lw, 1.0 - iy - lh),
         (UpperLeft, ix, 1.0 - iy - lh),
@@ -356,8 +333,7 @@ pub(super) fn place_legend(
         (UpperMiddle, 0.5 - lw / 2.0, 1.0 - iy - lh),
         (LowerMiddle, 0.5 - lw / 2.0, iy),
     ];
-    let (best, hits) =
-        cands.iter().map(|&(pos, x0, y0)| (pos, count(x0, y0))).min_by_key(|&(_, c)| c).unwrap_or((UpperRight, 0));
+    let (best, hits) = cands.iter().map(|&(pos, x0, y0)| (pos, count(x0, y0))).min_by_key(|&(_, c)| c).unwrap_or((UpperRight, 0));
     if hits == 0 || !may_widen || lh >= 0.5 {
         return best;
     }
@@ -389,9 +365,7 @@ pub(super) fn draw_glyph<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: G
 }
 
 /// A legend box in a corner of the chart's plot area.
-pub(super) fn draw_legend<DB: DrawingBackend>(
-    chart: &Chart2d<DB>, corner: Corner, entries: &[(&str, Glyph)], ls: LegendStyle, ink: Ink,
-) -> Result<()> {
+pub(super) fn draw_legend<DB: DrawingBackend>(chart: &Chart2d<DB>, corner: Corner, entries: &[(&str, Glyph)], ls: LegendStyle, ink: Ink) -> Result<()> {
     if entries.is_empty() {
         return Ok(());
     }

@@ -59,20 +59,11 @@ fn draw_err<E: std::fmt::Display>(e: E) -> Error {
     Error::Draw(e.to_string())
 }
 
-// ---------------------------------------------------------------------------------------------
-// Public types
-// ---------------------------------------------------------------------------------------------
-
-/// The Okabe-Ito colour-blind-safe palette, ordered for contrast on white (yellow last).
+/// The Okabe-Ito colour-blind-safe palette, ordered for contrast on white (yellow last): blue,
+/// vermillion, bluish green, orange, reddish purple, sky blue, black, yellow.
 pub const PALETTE: [RGBColor; 8] = [
-    RGBColor(0, 114, 178),   // blue
-    RGBColor(213, 94, 0),    // vermillion
-    RGBColor(0, 158, 115),   // bluish green
-    RGBColor(230, 159, 0),   // orange
-    RGBColor(204, 121, 167), // reddish purple
-    RGBColor(86, 180, 233),  // sky blue
-    RGBColor(0, 0, 0),       // black
-    RGBColor(240, 228, 66),  // yellow
+    RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(230, 159, 0),
+    RGBColor(204, 121, 167), RGBColor(86, 180, 233), RGBColor(0, 0, 0), RGBColor(240, 228, 66),
 ];
 
 /// Colour `i` of [`PALETTE`], cycling.
@@ -107,13 +98,11 @@ impl<'a> Series<'a> {
     pub fn new(label: &'a str, x: &'a [f64], y: &'a [f64]) -> Self {
         Self { label, x, y, style: Style::Solid, colour: None }
     }
-    pub fn style(mut self, style: Style) -> Self {
-        self.style = style;
-        self
+    pub fn style(self, style: Style) -> Self {
+        Self { style, ..self }
     }
-    pub fn colour(mut self, colour: RGBColor) -> Self {
-        self.colour = Some(colour);
-        self
+    pub fn colour(self, colour: RGBColor) -> Self {
+        Self { colour: Some(colour), ..self }
     }
 }
 
@@ -184,10 +173,6 @@ impl Default for Scene<'_> {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Public functions
-// ---------------------------------------------------------------------------------------------
-
 /// Line chart of `series` against a shared x axis; writes `<path_stem>.png` (1000x640) and
 /// `<path_stem>.svg`. A legend is drawn when there is more than one series.
 pub fn line_chart(path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<()> {
@@ -196,21 +181,14 @@ pub fn line_chart(path_stem: &Path, title: &str, x_label: &str, y_label: &str, s
 
 /// Like [`line_chart`] but with equal scaling of x and y (a circle looks round), and `markers`
 /// drawn as labelled black triangles. For a hand's path against the desired one.
-pub fn xy_chart(
-    path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker],
-) -> Result<()> {
+pub fn xy_chart(path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker]) -> Result<()> {
     single_panel(path_stem, title, x_label, y_label, series, markers, true)
 }
 
 /// One untitled panel under the figure's title.
-fn single_panel(
-    path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker], equal_aspect: bool,
-) -> Result<()> {
-    let fig = LinesFigure {
-        title,
-        panels: vec![PanelSpec { title: None, x_label, y_label, series, markers, equal_aspect, y_labels: 8 }],
-    };
-    write_png_svg(path_stem, FIG_SIZE, &fig)
+fn single_panel(path_stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker], equal_aspect: bool) -> Result<()> {
+    let panels = vec![PanelSpec { title: None, x_label, y_label, series, markers, equal_aspect, y_labels: 8 }];
+    write_png_svg(path_stem, FIG_SIZE, &LinesFigure { title, panels })
 }
 
 /// Panels stacked vertically under one title, each a line chart with its own title, axes and
@@ -218,15 +196,7 @@ fn single_panel(
 pub fn multi_panel(path_stem: &Path, title: &str, panels: &[Panel]) -> Result<()> {
     let specs: Vec<PanelSpec> = panels
         .iter()
-        .map(|p| PanelSpec {
-            title: Some(p.title),
-            x_label: p.x_label,
-            y_label: p.y_label,
-            series: &p.series,
-            markers: &[],
-            equal_aspect: false,
-            y_labels: 5,
-        })
+        .map(|p| PanelSpec { title: Some(p.title), x_label: p.x_label, y_label: p.y_label, series: &p.series, markers: &[], equal_aspect: false, y_labels: 5 })
         .collect();
     let h = (TITLE_PX + 20 + PANEL_H * panels.len() as u32).max(FIG_SIZE.1 / 2);
     write_png_svg(path_stem, (FIG_SIZE.0, h), &LinesFigure { title, panels: specs })
@@ -234,9 +204,7 @@ pub fn multi_panel(path_stem: &Path, title: &str, panels: &[Panel]) -> Result<()
 
 /// Grouped bar chart: one cluster per category, one bar per group in it (`groups[g].1[c]` is
 /// group g's value for category c). Non-finite values leave a gap. Writes PNG and SVG.
-pub fn bar_chart(
-    path_stem: &Path, title: &str, y_label: &str, categories: &[&str], groups: &[(&str, &[f64])],
-) -> Result<()> {
+pub fn bar_chart(path_stem: &Path, title: &str, y_label: &str, categories: &[&str], groups: &[(&str, &[f64])]) -> Result<()> {
     for (name, values) in groups {
         if values.len() != categories.len() {
             bail!("bar chart {title:?}: group {name:?} has {} values for {} categories", values.len(), categories.len());
@@ -249,9 +217,7 @@ pub fn bar_chart(
 /// coordinates (which must be strictly increasing), viridis colours with a colour bar labelled
 /// `z_label`. Non-finite cells are light grey. Writes PNG and SVG.
 #[allow(clippy::too_many_arguments)]
-pub fn heat_map(
-    path_stem: &Path, title: &str, x_label: &str, y_label: &str, z_label: &str, xs: &[f64], ys: &[f64], z: &[Vec<f64>],
-) -> Result<()> {
+pub fn heat_map(path_stem: &Path, title: &str, x_label: &str, y_label: &str, z_label: &str, xs: &[f64], ys: &[f64], z: &[Vec<f64>]) -> Result<()> {
     if z.len() != ys.len() {
         bail!("heat map {title:?}: {} rows of z for {} y values", z.len(), ys.len());
     }
@@ -260,19 +226,14 @@ pub fn heat_map(
     }
     let x_edges = cell_edges(xs).with_context(|| format!("heat map {title:?}: x values"))?;
     let y_edges = cell_edges(ys).with_context(|| format!("heat map {title:?}: y values"))?;
-    let fig = HeatFigure { title, x_label, y_label, z_label, x_edges, y_edges, z };
-    write_png_svg(path_stem, FIG_SIZE, &fig)
+    write_png_svg(path_stem, FIG_SIZE, &HeatFigure { title, x_label, y_label, z_label, x_edges, y_edges, z })
 }
 
 /// Animated GIF (640x480, looping, `frame_ms` per frame, rounded to 10 ms) of stick arms over a
 /// static scene, with each hand's trace so far. The view shows at least `bounds` = ([xmin, xmax],
 /// [ymin, ymax]), widened to equal aspect; invalid bounds are replaced by the data's extent.
 /// Anything outside is clipped. No frames gives a one-frame GIF of the scene.
-pub fn arm_animation(
-    path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32,
-) -> Result<()> {
-    text::ensure_fonts()?;
-    create_parent(path)?;
+pub fn arm_animation(path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32) -> Result<()> {
     animation_panels(path, &[AnimPanel { title, scene: *scene, frames, bounds }], frame_ms, None)
 }
 
@@ -283,10 +244,6 @@ pub fn animation_panels(path: &Path, panels: &[AnimPanel], frame_ms: u32, still:
     create_parent(path)?;
     anim::write_animation(path, panels, frame_ms, still).with_context(|| format!("writing {}", path.display()))
 }
-
-// ---------------------------------------------------------------------------------------------
-// Output plumbing
-// ---------------------------------------------------------------------------------------------
 
 /// How text reaches the backend: glyph by glyph with corrected bearings (bitmaps), or as whole
 /// strings for the viewer to lay out (SVG).
@@ -321,19 +278,14 @@ fn create_parent(path: &Path) -> Result<()> {
 fn write_png_svg<F: Figure>(stem: &Path, size: (u32, u32), fig: &F) -> Result<()> {
     text::ensure_fonts()?;
     create_parent(stem)?;
-    let png = with_suffix(stem, "png");
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        fig.draw(&root, BITMAP).with_context(|| format!("drawing {}", png.display()))?;
-        root.present().map_err(draw_err).with_context(|| format!("writing {}", png.display()))?;
-    }
-    let svg = with_suffix(stem, "svg");
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        fig.draw(&root, VECTOR).with_context(|| format!("drawing {}", svg.display()))?;
-        root.present().map_err(draw_err).with_context(|| format!("writing {}", svg.display()))?;
-    }
-    Ok(())
+    let (png, svg) = (with_suffix(stem, "png"), with_suffix(stem, "svg"));
+    render(BitMapBackend::new(&png, size).into_drawing_area(), fig, BITMAP, &png)?;
+    render(SVGBackend::new(&svg, size).into_drawing_area(), fig, VECTOR, &svg)
+}
+
+/// Draw `fig` on a white `root` and write it to `path`.
+fn render<DB: DrawingBackend, F: Figure>(root: DrawingArea<DB, Shift>, fig: &F, ink: Ink, path: &Path) -> Result<()> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    fig.draw(&root, ink).with_context(|| format!("drawing {}", path.display()))?;
+    root.present().map_err(draw_err).with_context(|| format!("writing {}", path.display()))
 }

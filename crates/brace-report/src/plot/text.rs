@@ -67,23 +67,13 @@ impl Metrics {
 }
 
 pub(super) fn metrics(bold: bool) -> Option<&'static Metrics> {
-    static REGULAR: OnceLock<Option<Metrics>> = OnceLock::new();
-    static BOLD: OnceLock<Option<Metrics>> = OnceLock::new();
-    if bold {
-        BOLD.get_or_init(|| Metrics::new(DEJAVU_SANS_BOLD))
-    } else {
-        REGULAR.get_or_init(|| Metrics::new(DEJAVU_SANS))
-    }
-    .as_ref()
+    static FONTS: [OnceLock<Option<Metrics>>; 2] = [OnceLock::new(), OnceLock::new()];
+    FONTS[bold as usize].get_or_init(|| Metrics::new(if bold { DEJAVU_SANS_BOLD } else { DEJAVU_SANS })).as_ref()
 }
 
 /// Text rotation: none, reading upwards (a y axis title), or reading downwards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Rot {
-    None,
-    Up,
-    Down,
-}
+pub(super) enum Rot { None, Up, Down }
 
 /// How to draw one text: size, weight, anchor, rotation, colour.
 #[derive(Clone, Copy)]
@@ -100,27 +90,19 @@ impl Txt {
     pub fn new(px: u32) -> Self {
         Self { px, bold: false, h: HPos::Left, v: VPos::Top, rot: Rot::None, colour: BLACK }
     }
-    pub fn bold(mut self) -> Self {
-        self.bold = true;
-        self
+    pub fn bold(self) -> Self {
+        Self { bold: true, ..self }
     }
-    pub fn at(mut self, h: HPos, v: VPos) -> Self {
-        (self.h, self.v) = (h, v);
-        self
+    pub fn at(self, h: HPos, v: VPos) -> Self {
+        Self { h, v, ..self }
     }
-    pub fn rot(mut self, rot: Rot) -> Self {
-        self.rot = rot;
-        self
+    pub fn rot(self, rot: Rot) -> Self {
+        Self { rot, ..self }
     }
     fn font(&self) -> FontDesc<'static> {
         // The tuple form: `.into_font().style(Bold)` draws regular glyphs in PNG (0.3.7).
-        let f =
-            if self.bold { (FONT, self.px as f64, FontStyle::Bold).into_font() } else { (FONT, self.px as f64).into_font() };
-        f.transform(match self.rot {
-            Rot::None => FontTransform::None,
-            Rot::Up => FontTransform::Rotate270,
-            Rot::Down => FontTransform::Rotate90,
-        })
+        let f = if self.bold { (FONT, self.px as f64, FontStyle::Bold).into_font() } else { (FONT, self.px as f64).into_font() };
+        f.transform(match self.rot { Rot::None => FontTransform::None, Rot::Up => FontTransform::Rotate270, Rot::Down => FontTransform::Rotate90 })
     }
 }
 
@@ -131,14 +113,11 @@ pub(super) fn text_size(text: &str, px: u32) -> (u32, u32) {
 
 /// Draw `text` anchored at `pos` (relative to `area`). On bitmaps each glyph is drawn on its own,
 /// moved right by its left side bearing, which plotters' ab_glyph renderer drops.
-pub(super) fn put_text<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, text: &str, t: Txt, pos: (i32, i32), ink: Ink,
-) -> Result<()> {
+pub(super) fn put_text<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, t: Txt, pos: (i32, i32), ink: Ink) -> Result<()> {
     if text.is_empty() {
         return Ok(());
     }
-    let font = t.font();
-    let m = metrics(t.bold);
+    let (font, m) = (t.font(), metrics(t.bold));
     let (true, Some(m)) = (ink.per_glyph, m) else {
         let font = font.resize(t.px as f64 * m.map_or(1.0, |m| m.svg_scale));
         let style = TextStyle::from(font).color(&t.colour).pos(Pos::new(t.h, t.v));
@@ -146,20 +125,12 @@ pub(super) fn put_text<DB: DrawingBackend>(
     };
     let ((x0, _), (x1, _)) = font.layout_box(text).map_err(draw_err)?;
     let w = x1 - x0;
-    let dx = match t.h {
-        HPos::Left => 0,
-        HPos::Right => -w,
-        HPos::Center => -w / 2,
-    };
+    let dx = match t.h { HPos::Left => 0, HPos::Right => -w, HPos::Center => -w / 2 };
     // plotters' ab_glyph puts the baseline at half the size below the text origin; anchor the
     // box from ascender to descender line instead (plotters' own box is 1/1.24 of the size tall,
     // which leaves centred text 0.2 of the size too high).
     let size = t.px as f64;
-    let baseline = match t.v {
-        VPos::Top => m.ascent * size,
-        VPos::Center => (m.ascent - 0.5) * size,
-        VPos::Bottom => (m.ascent - 1.0) * size,
-    };
+    let baseline = match t.v { VPos::Top => m.ascent * size, VPos::Center => (m.ascent - 0.5) * size, VPos::Bottom => (m.ascent - 1.0) * size };
     let dy = (baseline - 0.5 * size).round() as i32;
     let trans = font.get_transform();
     let style = TextStyle::from(font.clone()).color(&t.colour).pos(Pos::new(HPos::Left, VPos::Top));
@@ -175,9 +146,7 @@ pub(super) fn put_text<DB: DrawingBackend>(
 }
 
 /// Split a strip off the top of `area` and write `text` centred in it in bold; returns the rest.
-pub(super) fn split_title<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, text: &str, px: u32, ink: Ink,
-) -> Result<DrawingArea<DB, Shift>> {
+pub(super) fn split_title<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, px: u32, ink: Ink) -> Result<DrawingArea<DB, Shift>> {
     let h = px + px / 2 + 8;
     let (top, rest) = area.split_vertically(h);
     let (w, _) = top.dim_in_pixel();
