@@ -21,17 +21,12 @@ pub(super) fn clip_segment(a: (f64, f64), b: (f64, f64), v: &View) -> Option<((f
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (p, q) in [(-dx, a.0 - v.x.0), (dx, v.x.1 - a.0), (-dy, a.1 - v.y.0), (dy, v.y.1 - a.1)] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
+        if p == 0.0 && q < 0.0 {
+            return None;
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else if p != 0.0 {
+            t1 = t1.min(q / p);
         }
     }
     if t0 > t1 {
@@ -81,6 +76,7 @@ struct Stage<'s> {
     scene: &'s Scene<'s>,
     view: View,
     layout: Layout,
+    /// The desired path's visible parts, the legend's entries and its corner.
     desired: Vec<Vec<(f64, f64)>>,
     legend: Vec<(String, Glyph)>,
     corner: Corner,
@@ -132,10 +128,8 @@ fn stage<'s>(title: &'s str, scene: &'s Scene<'s>, frames: &[Frame], bounds: ([f
         Corner::UpperRight
     } else {
         let mut samples = vec![];
-        for f in frames {
-            for a in &f.arms {
-                sample_polylines(std::slice::from_ref(&a.joints), &view, false, &mut samples);
-            }
+        for a in frames.iter().flat_map(|f| &f.arms) {
+            sample_polylines(std::slice::from_ref(&a.joints), &view, false, &mut samples);
         }
         sample_polylines(&[scene.desired.to_vec()], &view, false, &mut samples);
         let labels: Vec<&str> = legend.iter().map(|l| l.0.as_str()).collect();
@@ -184,13 +178,9 @@ pub(super) fn write_animation(path: &Path, panels: &[AnimPanel], frame_ms: u32, 
 }
 
 fn draw_frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>]) -> Result<()> {
-    let ink = BITMAP;
-    let view = &st.view;
+    let (ink, view) = (BITMAP, &st.view);
     root.fill(&WHITE).map_err(draw_err)?;
-    let heading = match frame {
-        Some(f) if f.t.is_finite() => format!("{}   t = {:.2} s", st.title, f.t),
-        _ => st.title.to_string(),
-    };
+    let heading = frame.filter(|f| f.t.is_finite()).map_or(st.title.to_string(), |f| format!("{}   t = {:.2} s", st.title, f.t));
     let body = split_title(root, &heading, ANIM_TITLE_PX, ink)?;
     let mut chart = st.layout.axes(&body, view, Some((8, st.scene.x_label)), (8, st.scene.y_label), true, (ANIM_TICK_PX, ANIM_DESC_PX), ink)?;
 
@@ -289,23 +279,11 @@ pub(super) fn gif_palette() -> &'static GifPalette {
     static P: OnceLock<GifPalette> = OnceLock::new();
     P.get_or_init(|| {
         let mut colours: Vec<[u8; 3]> = vec![[255, 255, 255], [0, 0, 0]];
-        for i in 1..34u32 {
-            let v = (i * 255 / 34) as u8;
-            colours.push([v, v, v]);
-        }
-        for c in PALETTE {
-            for a in [1.0, 0.8, 0.6, 0.45, 0.3, 0.15] {
-                let m = |v: u8| (v as f64 * a + 255.0 * (1.0 - a)).round() as u8;
-                colours.push([m(c.0), m(c.1), m(c.2)]);
-            }
-        }
-        for r in [0u8, 64, 128, 191, 255] {
-            for g in [0u8, 51, 102, 153, 204, 255] {
-                for b in [0u8, 64, 128, 191, 255] {
-                    colours.push([r, g, b]);
-                }
-            }
-        }
+        colours.extend((1..34u32).map(|i| [(i * 255 / 34) as u8; 3]));
+        let blend = |v: u8, a: f64| (v as f64 * a + 255.0 * (1.0 - a)).round() as u8;
+        colours.extend(PALETTE.iter().flat_map(|c| [1.0, 0.8, 0.6, 0.45, 0.3, 0.15].map(|a| [blend(c.0, a), blend(c.1, a), blend(c.2, a)])));
+        let (rb, gs) = ([0u8, 64, 128, 191, 255], [0u8, 51, 102, 153, 204, 255]);
+        colours.extend(rb.into_iter().flat_map(|r| gs.into_iter().flat_map(move |g| rb.into_iter().map(move |b| [r, g, b]))));
         debug_assert!(colours.len() <= GIF_TRANSPARENT as usize);
         // Nearest by a weighted squared distance (green counts most, as the eye sees it).
         let nearest = |k: usize| {
@@ -352,11 +330,8 @@ impl<W: Write> GifFrames<W> {
         if self.first {
             (x0, y0, x1, y1) = (0, 0, w, h);
         } else {
-            for y in 0..h {
+            for y in (0..h).filter(|y| self.cur[y * w..(y + 1) * w] != self.prev[y * w..(y + 1) * w]) {
                 let (a, b) = (&self.cur[y * w..(y + 1) * w], &self.prev[y * w..(y + 1) * w]);
-                if a == b {
-                    continue;
-                }
                 let l = a.iter().zip(b).position(|(p, q)| p != q).unwrap_or(0);
                 let r = w - a.iter().rev().zip(b.iter().rev()).position(|(p, q)| p != q).unwrap_or(0);
                 (x0, x1, y0, y1) = (x0.min(l), x1.max(r), y0.min(y), y + 1);

@@ -17,10 +17,8 @@ pub(super) struct PanelSpec<'s, 'a> {
     pub y_labels: usize,
 }
 
-pub(super) struct LinesFigure<'s, 'a> {
-    pub title: &'s str,
-    pub panels: Vec<PanelSpec<'s, 'a>>,
-}
+/// Panels stacked under a title.
+pub(super) struct LinesFigure<'s, 'a> { pub title: &'s str, pub panels: Vec<PanelSpec<'s, 'a>> }
 
 impl Figure for LinesFigure<'_, '_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ink: Ink) -> Result<()> {
@@ -59,10 +57,8 @@ pub(super) struct LinePlan {
 pub(super) const LINE_X_LABELS: usize = 10;
 
 pub(super) fn plan_line_panel(spec: &PanelSpec, dims: (u32, u32), y_area_min: u32) -> Result<LinePlan> {
-    for s in spec.series {
-        if s.x.len() != s.y.len() {
-            bail!("series {:?} has {} x values but {} y values", s.label, s.x.len(), s.y.len());
-        }
+    if let Some(s) = spec.series.iter().find(|s| s.x.len() != s.y.len()) {
+        bail!("series {:?} has {} x values but {} y values", s.label, s.x.len(), s.y.len());
     }
     let runs: Vec<Vec<Vec<(f64, f64)>>> = spec.series.iter().map(|s| finite_runs(s.x, s.y)).collect();
     let markers: Vec<(f64, f64)> = spec.markers.iter().map(|m| (m.x, m.y)).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
@@ -209,12 +205,8 @@ impl Figure for BarFigure<'_> {
             for (k, (_, vals)) in self.groups.iter().enumerate() {
                 for (c, &v) in vals.iter().enumerate().filter(|(_, v)| v.is_finite()) {
                     let (x0, x1) = bar(c, k);
-                    for i in 0..=4 {
-                        for j in 0..=20 {
-                            let x = x0 + (x1 - x0) * i as f64 / 4.0;
-                            samples.push(view.normalise((x, v * j as f64 / 20.0)));
-                        }
-                    }
+                    let grid = (0..=4).flat_map(|i| (0..=20).map(move |j| (x0 + (x1 - x0) * i as f64 / 4.0, v * j as f64 / 20.0)));
+                    samples.extend(grid.map(|p| view.normalise(p)));
                 }
             }
             corner = place_legend(&samples, &mut view, px, legend_size(&labels, legend_style(&labels, px)), true);
@@ -226,10 +218,7 @@ impl Figure for BarFigure<'_> {
         let mut entries = vec![];
         for (k, (label, vals)) in self.groups.iter().enumerate() {
             let colour = palette(k);
-            let rects = vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(c, &v)| {
-                let (x0, x1) = bar(c, k);
-                Rectangle::new([(x0, 0.0), (x1, v)], colour.filled())
-            });
+            let rects = vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(c, &v)| Rectangle::new([(bar(c, k).0, 0.0), (bar(c, k).1, v)], colour.filled()));
             chart.draw_series(rects).map_err(draw_err)?;
             entries.push((*label, Glyph::Bar(colour)));
         }

@@ -20,10 +20,7 @@ pub(super) fn finite_extent(values: impl IntoIterator<Item = f64>) -> Option<(f6
 /// A drawable range from a data extent: `frac` of the span added on each side; a constant value
 /// gets +-10 % of itself (+-1 around zero); no data gives 0..1.
 pub(super) fn padded_range(extent: Option<(f64, f64)>, frac: f64) -> Result<(f64, f64)> {
-    let (lo, hi) = match extent {
-        None => return Ok((0.0, 1.0)),
-        Some(e) => e,
-    };
+    let Some((lo, hi)) = extent else { return Ok((0.0, 1.0)) };
     let span = hi - lo;
     if !span.is_finite() {
         bail!("data range {lo:e} .. {hi:e} is too large to plot");
@@ -89,6 +86,7 @@ pub(super) struct Layout {
     pub right: u32,
     pub left: u32,
     pub bottom: u32,
+    /// Height of the x label area and width of the y label area.
     pub x_area: u32,
     pub y_area: u32,
 }
@@ -130,10 +128,7 @@ pub(super) fn axis_layout(x: (f64, f64), y: (f64, f64), x_labels: usize, y_label
 
 /// A range pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct View {
-    pub x: (f64, f64),
-    pub y: (f64, f64),
-}
+pub(super) struct View { pub x: (f64, f64), pub y: (f64, f64) }
 
 impl View {
     /// Widen one axis so a data unit is as long in x as in y on a plot of `px` pixels.
@@ -214,32 +209,19 @@ pub(super) fn label_axes<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, char
     }
     if let Some((n, title)) = ax.y {
         let f = tick_formatter(view.y.0, view.y.1, n);
+        // Ticks beside the axis, the title beyond them reading along it (down on the right).
+        let (h, tx, title_x, rot) = if ax.y_right { (HPos::Left, rx + pw + 10, rx + pw + ax.y_area as i32 - 2, Rot::Down) } else { (HPos::Right, rx - 10, rx - ax.y_area as i32 + 2, Rot::Up) };
         for v in ticks(view.y.0, view.y.1, n) {
-            let py = chart.backend_coord(&(view.x.0, v)).1 - base.1;
-            if ax.y_right {
-                put_text(area, &f(&v), tick.at(HPos::Left, VPos::Center), (rx + pw + 10, py), ink)?;
-            } else {
-                put_text(area, &f(&v), tick.at(HPos::Right, VPos::Center), (rx - 10, py), ink)?;
-            }
+            put_text(area, &f(&v), tick.at(h, VPos::Center), (tx, chart.backend_coord(&(view.x.0, v)).1 - base.1), ink)?;
         }
-        if ax.y_right {
-            let at = (rx + pw + ax.y_area as i32 - 2, ry + ph / 2);
-            put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(Rot::Down), at, ink)?;
-        } else {
-            let at = (rx - ax.y_area as i32 + 2, ry + ph / 2);
-            put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(Rot::Up), at, ink)?;
-        }
+        put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(rot), (title_x, ry + ph / 2), ink)?;
     }
     Ok(())
 }
 
 /// A legend entry's sample.
 #[derive(Clone, Copy, Debug)]
-pub(super) enum Glyph {
-    Line(Style, RGBColor),
-    Thick(RGBColor),
-    Bar(RGBColor),
-}
+pub(super) enum Glyph { Line(Style, RGBColor), Thick(RGBColor), Bar(RGBColor) }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Corner { UpperRight, UpperLeft, LowerRight, LowerLeft, UpperMiddle, LowerMiddle }
@@ -256,10 +238,7 @@ pub(super) fn legend_row(px: u32) -> f64 {
 
 /// How a legend is laid out: text size, and entries in a column or in one row (for short plots).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct LegendStyle {
-    pub px: u32,
-    pub horizontal: bool,
-}
+pub(super) struct LegendStyle { pub px: u32, pub horizontal: bool }
 
 /// Legend box size in pixels and each entry's (glyph x, row centre y) inside it.
 pub(super) fn legend_slots(labels: &[&str], ls: LegendStyle) -> ((f64, f64), Vec<(f64, f64)>) {
@@ -338,8 +317,7 @@ pub(super) fn place_legend(samples: &[(f64, f64)], view: &mut View, plot_px: (f6
         return best;
     }
     let band = lh + iy + 2.0 * cy;
-    let span = view.y.1 - view.y.0;
-    view.y.1 = view.y.0 + span / (1.0 - band);
+    view.y.1 = view.y.0 + (view.y.1 - view.y.0) / (1.0 - band);
     UpperRight
 }
 
@@ -370,19 +348,12 @@ pub(super) fn draw_legend<DB: DrawingBackend>(chart: &Chart2d<DB>, corner: Corne
         return Ok(());
     }
     let plot = chart.plotting_area().strip_coord_spec();
-    let (pw, ph) = plot.dim_in_pixel();
+    let (pw, ph) = (plot.dim_in_pixel().0 as f64, plot.dim_in_pixel().1 as f64);
     let labels: Vec<&str> = entries.iter().map(|e| e.0).collect();
     let ((w, h), slots) = legend_slots(&labels, ls);
-    let (pw, ph) = (pw as f64, ph as f64);
-    let x0 = match corner {
-        Corner::UpperLeft | Corner::LowerLeft => LEGEND_INSET,
-        Corner::UpperRight | Corner::LowerRight => pw - w - LEGEND_INSET,
-        Corner::UpperMiddle | Corner::LowerMiddle => (pw - w) / 2.0,
-    };
-    let y0 = match corner {
-        Corner::UpperLeft | Corner::UpperRight | Corner::UpperMiddle => LEGEND_INSET,
-        _ => ph - h - LEGEND_INSET,
-    };
+    use Corner::*;
+    let x0 = match corner { UpperLeft | LowerLeft => LEGEND_INSET, UpperRight | LowerRight => pw - w - LEGEND_INSET, UpperMiddle | LowerMiddle => (pw - w) / 2.0 };
+    let y0 = if matches!(corner, UpperLeft | UpperRight | UpperMiddle) { LEGEND_INSET } else { ph - h - LEGEND_INSET };
     let (x0, y0, x1, y1) = (x0 as i32, y0 as i32, (x0 + w) as i32, (y0 + h) as i32);
     plot.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.mix(0.92).filled())).map_err(draw_err)?;
     plot.draw(&Rectangle::new([(x0, y0), (x1, y1)], RGBColor(170, 170, 170).stroke_width(1))).map_err(draw_err)?;

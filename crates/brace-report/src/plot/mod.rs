@@ -108,11 +108,7 @@ impl<'a> Series<'a> {
 
 /// A labelled point drawn as a black triangle (e.g. an elbow bracing point).
 #[derive(Clone, Copy, Debug)]
-pub struct Marker<'a> {
-    pub label: &'a str,
-    pub x: f64,
-    pub y: f64,
-}
+pub struct Marker<'a> { pub label: &'a str, pub x: f64, pub y: f64 }
 
 /// One panel of a [`multi_panel`] figure.
 #[derive(Clone, Debug)]
@@ -194,10 +190,8 @@ fn single_panel(path_stem: &Path, title: &str, x_label: &str, y_label: &str, ser
 /// Panels stacked vertically under one title, each a line chart with its own title, axes and
 /// legend; writes PNG (1000 wide, 290 px per panel) and SVG.
 pub fn multi_panel(path_stem: &Path, title: &str, panels: &[Panel]) -> Result<()> {
-    let specs: Vec<PanelSpec> = panels
-        .iter()
-        .map(|p| PanelSpec { title: Some(p.title), x_label: p.x_label, y_label: p.y_label, series: &p.series, markers: &[], equal_aspect: false, y_labels: 5 })
-        .collect();
+    let specs: Vec<PanelSpec> =
+        panels.iter().map(|p| PanelSpec { title: Some(p.title), x_label: p.x_label, y_label: p.y_label, series: &p.series, markers: &[], equal_aspect: false, y_labels: 5 }).collect();
     let h = (TITLE_PX + 20 + PANEL_H * panels.len() as u32).max(FIG_SIZE.1 / 2);
     write_png_svg(path_stem, (FIG_SIZE.0, h), &LinesFigure { title, panels: specs })
 }
