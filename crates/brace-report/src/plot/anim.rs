@@ -41,8 +41,7 @@ pub(super) fn clip_polyline(pts: &[(f64, f64)], v: &View) -> Vec<Vec<(f64, f64)>
     if pts.len() == 1 && finite(&pts[0]) && v.contains(pts[0]) {
         return vec![pts.to_vec()];
     }
-    let mut out: Vec<Vec<(f64, f64)>> = vec![];
-    let mut cur: Vec<(f64, f64)> = vec![];
+    let (mut out, mut cur): (Vec<Vec<(f64, f64)>>, Vec<(f64, f64)>) = (vec![], vec![]);
     let mut flush = |cur: &mut Vec<(f64, f64)>| {
         if cur.len() > 1 {
             out.push(std::mem::take(cur));
@@ -198,15 +197,8 @@ fn draw_frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, st: &Stage, fra
         let mut x = 0;
         while depth > 0 && x < pw + depth {
             // A line from (x, py) down-left to (x - depth, py + depth), clipped to the plot.
-            let (mut x0, mut y0, mut x1, mut y1) = (x - depth, py + depth, x, py);
-            if x0 < 0 {
-                y0 += x0;
-                x0 = 0;
-            }
-            if x1 > pw {
-                y1 += x1 - pw;
-                x1 = pw;
-            }
+            let (x0, y0) = if x < depth { (0, py + x) } else { (x - depth, py + depth) };
+            let (x1, y1) = if x > pw { (pw, py + x - pw) } else { (x, py) };
             if x1 > x0 {
                 plot.draw(&PathElement::new(vec![(x0, y0), (x1, y1)], hatch)).map_err(draw_err)?;
             }
@@ -247,10 +239,7 @@ fn draw_arm<DB: DrawingBackend>(chart: &mut Chart2d<DB>, arm: &ArmPose, view: &V
         chart.draw_series(LineSeries::new(run, c.stroke_width(5))).map_err(draw_err)?;
     }
     let n = arm.joints.len();
-    for (i, &p) in arm.joints.iter().enumerate() {
-        if !(p.0.is_finite() && p.1.is_finite() && view.contains(p)) {
-            continue;
-        }
+    for (i, &p) in arm.joints.iter().enumerate().filter(|(_, p)| p.0.is_finite() && p.1.is_finite() && view.contains(**p)) {
         // The base a dark square, the hand a dot, the joints rings.
         if i == 0 {
             chart.draw_series(std::iter::once(EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled())))

@@ -64,19 +64,8 @@ pub(super) fn max_tick_width(lo: f64, hi: f64, n: usize) -> u32 {
 
 /// Split a series into runs of consecutive finite points.
 pub(super) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
-    let mut runs = vec![];
-    let mut cur = vec![];
-    for (&a, &b) in x.iter().zip(y) {
-        if a.is_finite() && b.is_finite() {
-            cur.push((a, b));
-        } else if !cur.is_empty() {
-            runs.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        runs.push(cur);
-    }
-    runs
+    let pts: Vec<(f64, f64)> = x.iter().copied().zip(y.iter().copied()).collect();
+    pts.split(|p| !(p.0.is_finite() && p.1.is_finite())).filter(|r| !r.is_empty()).map(|r| r.to_vec()).collect()
 }
 
 /// Pixel layout of one chart inside its area: margins and label-area sizes.
