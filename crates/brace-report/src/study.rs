@@ -134,7 +134,7 @@ impl Goal {
         if s.trim() == "copper_loss" {
             return Ok(Goal::CopperLoss);
         }
-        Objective::parse(s).map(Goal::Of).map_err(|e| format!("{e} (or copper_loss)"))
+        Objective::parse(s).map(Goal::Of).map_err(|e| format!("{e} (a study also takes copper_loss)"))
     }
     pub fn name(&self) -> String {
         match self {
