@@ -1,22 +1,29 @@
-//! `brace study FILE` (issue 12): the spatial study of a braced scenario against its unbraced twin,
-//! with a map of the electrical energy over the braced point's place on the table (`brace.at`) and
-//! the optimum found there by `brace optimize`'s minimiser.
+//! `brace study FILE` (issue 12): the spatial study of a braced scenario against its unbraced twin:
+//! a map over the braced point's place on the table (`brace.at`) and the optimum there, the curve
+//! over where on the link the point is (`contact.along`) at one table place and its optimum, the
+//! pen's 3D error, and all of it again with a payload (`[payload]`). The optimisers are `brace
+//! optimize`'s (a grid, here the map or the curve already run, then Nelder-Mead or Brent).
 //!
-//! The study file (TOML; paths relative to it):
+//! The study file (TOML; paths relative to it; docs/scenario-file.md, "Study files"):
 //! ```toml
-//! braced = "ur5-writing-braced-at.toml"   # a scenario with `brace.at = [u, v]`
+//! braced = "ur5-writing-braced-at.toml"   # brace.at = [u, v]; contact.segment + contact.along for [along]
 //! unbraced = "ur5-writing-unbraced.toml"
 //! duration = 5.0                          # optional: both scenarios' duration (s)
 //! [map]                                   # the grid of brace.at: u and v ranges (m), points per axis
-//! u = [-0.472, -0.456]
-//! v = [-0.0345, -0.0185]
+//! u = [-0.496, -0.456]
+//! v = [-0.0385, 0.0015]
 //! points = 5
 //! [optimize]                              # optional: minimise over the same box
-//! objective = "electrical_energy"
-//! grid = 9
+//! objective = "copper_loss"               # or any objective of brace optimize
 //! tol = 1e-4
+//! [along]                                 # optional: contact.along over range at the table optimum
+//! range = [0.3, 0.55]
+//! points = 6
+//! [payload]                               # optional: the study again with this payload
+//! mass = 0.5
 //! ```
-//! Layout of the output folder: `index.html`, `report.md`, `findings.json`, `figures/*.png|svg`.
+//! Layout of the output folder: `index.html`, `report.md`, `findings.json`, `figures/*.png|svg`,
+//! `figures/arm3d.gif` and `figures/arm3d.png` ([`crate::study_anim`]).
 
 use crate::files::{create_dir, write_atomic};
 use crate::paper::doc::{Cell, Doc, Fmt, Section, Table};
