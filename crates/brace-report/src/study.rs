@@ -485,8 +485,6 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
     let dir = study.parent().unwrap_or(Path::new(".")).to_path_buf();
     let (bpath, upath): (PathBuf, PathBuf) = (dir.join(&f.braced), dir.join(&f.unbraced));
     let base: Vec<(String, String)> = f.duration.map(|d| vec![("duration".to_string(), format!("{d:?}"))]).unwrap_or_default();
-    let fig = out.join("figures");
-    create_dir(&fig)?;
     // The two variants side by side: each optimiser is sequential, so they share the cores.
     let with_payload: Option<Vec<(String, String)>> = f.payload.as_ref().map(|p| base.iter().cloned().chain([p.overrides()]).collect());
     let (v0, v1) = rayon::join(
@@ -495,7 +493,9 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
     );
     let (v0, v1) = (v0?, v1.transpose()?);
 
-    // Figures.
+    // Figures (the folder made only now, so a study refused made nothing).
+    let fig = out.join("figures");
+    create_dir(&fig)?;
     figures(&fig, &v0, v1.as_ref())?;
     let grid = |v: &Variant, k: usize| -> Vec<Vec<f64>> { (0..v.vs.len()).map(|j| (0..v.us.len()).map(|i| v.cells[j * v.us.len() + i][k]).collect()).collect() };
     heat_map(&fig.join("map-energy"), "electrical energy over the braced point's place (brace.at)", "u (m)", "v (m)", "electrical energy (J)", &v0.us, &v0.vs, &grid(&v0, 0))?;

@@ -392,3 +392,38 @@ fn plot_examples() {
         root.present().unwrap();
     }
 }
+
+#[test]
+fn plot_animation_panels_sit_side_by_side_and_write_a_still() {
+    // Two panels: each frame is 1280x480, its left half is the one-panel animation of the first
+    // panel pixel for pixel, and the still is the last frame.
+    let d = scratch("panels-anim");
+    let frames = example_frames(6);
+    let (path, _) = circle(40, 0.25);
+    let desired: Vec<(f64, f64)> = path.iter().map(|&x| (x, 0.3)).collect();
+    let outline = [(0.0, 0.0), (1.0, 0.0), (1.0, 0.2), (0.0, 0.2)];
+    let scene = Scene { desired: &desired, outline: &outline, ..Scene::default() };
+    let mut marked = frames.clone();
+    for (k, f) in marked.iter_mut().enumerate() {
+        f.marks.push((format!("mark {k}"), 0.2, 0.1));
+    }
+    let bounds = ([-0.1, 1.1], [-0.1, 0.7]);
+    arm_animation(&d.join("one.gif"), "one", &scene, &frames, bounds, 50).unwrap();
+    let panels = [AnimPanel { title: "one", scene, frames: &frames, bounds }, AnimPanel { title: "two", scene, frames: &marked, bounds }];
+    animation_panels(&d.join("two.gif"), &panels, 50, Some(&d.join("two.png"))).unwrap();
+    let one = decode_gif(&std::fs::read(d.join("one.gif")).unwrap());
+    let two = decode_gif(&std::fs::read(d.join("two.gif")).unwrap());
+    assert_eq!((one.len(), two.len()), (6, 6));
+    let (w, h) = (GIF_SIZE.0 as usize, GIF_SIZE.1 as usize);
+    assert_eq!(two[0].len(), 2 * w * h);
+    for (a, b) in one.iter().zip(&two) {
+        for y in 0..h {
+            assert_eq!(a[y * w..(y + 1) * w], b[y * 2 * w..y * 2 * w + w], "row {y} of the left panel");
+        }
+    }
+    // The right panel differs (its title and marks), and the filled outline shows in both.
+    assert!((0..h).any(|y| two[5][y * 2 * w + w..(y + 1) * 2 * w] != two[5][y * 2 * w..y * 2 * w + w]));
+    assert!(two[5].contains(&[228, 228, 228]) || two[5].iter().any(|p| p.iter().all(|&c| (220..=235).contains(&c))));
+    assert!(std::fs::metadata(d.join("two.png")).map(|m| m.len() > 1000).unwrap_or(false));
+    std::fs::remove_dir_all(&d).ok();
+}
