@@ -165,8 +165,11 @@ fn a_small_study_equals_separate_runs_and_writes_its_report() {
             assert!((x(&p["point"][k]) - want[k]).abs() < 1e-15, "{p} against {want:?}");
         }
     }
-    // The payload loads the unbraced arm more.
+    // The payload loads the unbraced arm more; payload_effect is the difference of the variants.
     assert!(x(&f["payload"]["unbraced"]["electrical_energy"]) > x(&f["unbraced"]["electrical_energy"]));
+    let e = &f["payload_effect"];
+    assert_eq!(x(&e["saved_energy"]), x(&f["payload"]["saved_energy"]) - x(&f["saved_energy"]));
+    assert_eq!(x(&e["forearm_optimum_ds"]), x(&f["payload"]["along"]["optimum"]["along"]) - x(&f["along"]["optimum"]["along"]));
 
     // The report and its figures.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();

@@ -398,12 +398,7 @@ fn variant(f: &StudyFile, study: &Path, bpath: &Path, upath: &Path, base: &[(Str
     });
 
     // The optimum over the map's box, from the map (its grid) when it can serve as one.
-    let s0 = sb.file.contact.as_ref().and_then(|c| c.along);
-    let table = |x: &[f64]| -> Vec<(String, String)> {
-        let mut o = cell_overrides(base, x[0], x[1]);
-        o.extend(s0.map(|s| ("contact.along".to_string(), format!("{s:?}"))));
-        o
-    };
+    let table = |x: &[f64]| cell_overrides(base, x[0], x[1]);
     let optimum = f.optimize.as_ref().map(|o| {
         let p = f.map.points;
         let (grid, costs) = if p >= 3 && grid_per_axis(2, p * p) == p {
@@ -512,6 +507,23 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
         let mut pj = v1.json.clone();
         pj.as_object_mut().unwrap().insert("spec".into(), json!({"mass": p.mass, "com": p.com, "inertia": p.inertia, "body": p.body}));
         m.insert("payload".into(), pj);
+        // What the payload changes: the saving, the braced copper loss, where the optima are.
+        let d = |a: &Value, b: &Value| match (a.as_f64(), b.as_f64()) {
+            (Some(a), Some(b)) => json!(b - a),
+            _ => Value::Null,
+        };
+        let (f0, f1) = (&v0.json, &v1.json);
+        let effect = json!({
+            "saved_energy": d(&f0["saved_energy"], &f1["saved_energy"]),
+            "braced_copper_loss": d(&f0["braced"]["copper_loss"], &f1["braced"]["copper_loss"]),
+            "braced_contact_fn_mean": d(&f0["braced"]["contact_fn_mean"], &f1["braced"]["contact_fn_mean"]),
+            "table_optimum_du": d(&f0["optimum"]["u"], &f1["optimum"]["u"]),
+            "table_optimum_dv": d(&f0["optimum"]["v"], &f1["optimum"]["v"]),
+            "table_optimum_value": d(&f0["optimum"]["value"], &f1["optimum"]["value"]),
+            "forearm_optimum_ds": d(&f0["along"]["optimum"]["along"], &f1["along"]["optimum"]["along"]),
+            "forearm_optimum_value": d(&f0["along"]["optimum"]["value"], &f1["along"]["optimum"]["value"]),
+        });
+        m.insert("payload_effect".into(), effect);
     }
     m.insert("wall_seconds".into(), json!(t0.elapsed().as_secs_f64()));
     write_atomic(&out.join("findings.json"), serde_json::to_string_pretty(&findings).map_err(|e| Error::Library(e.to_string()))?.as_bytes())?;
