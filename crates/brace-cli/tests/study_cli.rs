@@ -157,6 +157,14 @@ fn a_small_study_equals_separate_runs_and_writes_its_report() {
         }
         let s = run_json(&braced, &extra.iter().cloned().chain(at(ou, ov)).chain([format!("contact.along={sb_:?}")]).collect::<Vec<_>>());
         assert_eq!(best["copper_loss"], s["energy"]["copper_loss"]);
+        // brace.at put that point of the forearm at (u, v) on the table: the contact's recorded
+        // position at t = 0.
+        let sets: Vec<String> = extra.iter().cloned().chain(at(ou, ov)).chain([format!("contact.along={sb_:?}")]).collect();
+        let c = run_series(&braced, &sets, &dir.join("run-along"));
+        let p0 = [c["brace_contact_x"][0], c["brace_contact_y"][0], c["brace_contact_z"][0]];
+        for (k, want) in [ou, ov, 0.3820729366].into_iter().enumerate() {
+            assert!((p0[k] - want).abs() < 1e-9, "the braced point at s = {sb_} starts at {p0:?}, not at ({ou}, {ov}) on the table");
+        }
         // The braced point in the forearm's frame: (1 - s) forearm_elbow + s forearm_wrist.
         let p = &best["braced_point"];
         assert_eq!(p["body"], "forearm_link");
