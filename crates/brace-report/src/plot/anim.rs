@@ -8,7 +8,7 @@
 use super::charts::draw_markers;
 use super::layout::*;
 use super::text::split_title;
-use super::{ArmPose, BITMAP, Frame, GIF_SIZE, LEGEND_PX, PALETTE, Result, Scene, Style, draw_err, palette};
+use super::{AnimPanel, ArmPose, BITMAP, Frame, GIF_SIZE, LEGEND_PX, Marker, PALETTE, Result, Scene, Style, draw_err, palette};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::borrow::Cow;
@@ -21,17 +21,12 @@ pub(super) fn clip_segment(a: (f64, f64), b: (f64, f64), v: &View) -> Option<((f
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (p, q) in [(-dx, a.0 - v.x.0), (dx, v.x.1 - a.0), (-dy, a.1 - v.y.0), (dy, v.y.1 - a.1)] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
+        if p == 0.0 && q < 0.0 {
+            return None;
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else if p != 0.0 {
+            t1 = t1.min(q / p);
         }
     }
     if t0 > t1 {
@@ -46,8 +41,7 @@ pub(super) fn clip_polyline(pts: &[(f64, f64)], v: &View) -> Vec<Vec<(f64, f64)>
     if pts.len() == 1 && finite(&pts[0]) && v.contains(pts[0]) {
         return vec![pts.to_vec()];
     }
-    let mut out: Vec<Vec<(f64, f64)>> = vec![];
-    let mut cur: Vec<(f64, f64)> = vec![];
+    let (mut out, mut cur): (Vec<Vec<(f64, f64)>>, Vec<(f64, f64)>) = (vec![], vec![]);
     let mut flush = |cur: &mut Vec<(f64, f64)>| {
         if cur.len() > 1 {
             out.push(std::mem::take(cur));
@@ -81,6 +75,7 @@ struct Stage<'s> {
     scene: &'s Scene<'s>,
     view: View,
     layout: Layout,
+    /// The desired path's visible parts, the legend's entries and its corner.
     desired: Vec<Vec<(f64, f64)>>,
     legend: Vec<(String, Glyph)>,
     corner: Corner,
@@ -91,32 +86,18 @@ const ANIM_DESC_PX: u32 = 15;
 const ANIM_TITLE_PX: u32 = 16;
 const ANIM_LEGEND: LegendStyle = LegendStyle { px: LEGEND_PX - 2, horizontal: false };
 
-pub(super) fn write_animation(
-    path: &Path, title: &str, scene: &Scene, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), frame_ms: u32,
-) -> Result<()> {
-    // The view: the bounds if usable, else everything there is to show.
+/// The stage of one panel of `size` pixels: its view (the bounds if usable, else everything there
+/// is to show, widened to equal aspect), axes and legend.
+fn stage<'s>(title: &'s str, scene: &'s Scene<'s>, frames: &[Frame], bounds: ([f64; 2], [f64; 2]), size: (u32, u32)) -> Result<Stage<'s>> {
     let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
     let points = || {
-        frames
-            .iter()
-            .flat_map(|f| f.arms.iter().flat_map(|a| a.joints.iter().copied()))
-            .chain(scene.desired.iter().copied())
-            .chain(scene.markers.iter().map(|m| (m.x, m.y)))
-            .filter(|p| p.0.is_finite() && p.1.is_finite())
+        let arms = frames.iter().flat_map(|f| f.arms.iter().flat_map(|a| a.joints.iter().copied()));
+        arms.chain(scene.desired.iter().copied()).chain(scene.markers.iter().map(|m| (m.x, m.y))).filter(|p| p.0.is_finite() && p.1.is_finite())
     };
-    let mut view = View {
-        x: if valid(bounds.0) {
-            (bounds.0[0], bounds.0[1])
-        } else {
-            padded_range(finite_extent(points().map(|p| p.0)), 0.05)?
-        },
-        y: if valid(bounds.1) {
-            (bounds.1[0], bounds.1[1])
-        } else {
-            padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)?
-        },
-    };
-    let dims = (GIF_SIZE.0, GIF_SIZE.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
+    let x = if valid(bounds.0) { (bounds.0[0], bounds.0[1]) } else { padded_range(finite_extent(points().map(|p| p.0)), 0.05)? };
+    let y = if valid(bounds.1) { (bounds.1[0], bounds.1[1]) } else { padded_range(finite_extent(points().map(|p| p.1).chain(scene.table_y)), 0.05)? };
+    let mut view = View { x, y };
+    let dims = (size.0, size.1 - (ANIM_TITLE_PX + ANIM_TITLE_PX / 2 + 8));
     let (x_labels, y_labels) = (8, 8);
     let mut layout = axis_layout(view.x, view.y, x_labels, y_labels, ANIM_TICK_PX, ANIM_DESC_PX);
     for _ in 0..3 {
@@ -146,102 +127,85 @@ pub(super) fn write_animation(
         Corner::UpperRight
     } else {
         let mut samples = vec![];
-        for f in frames {
-            for a in &f.arms {
-                sample_polylines(std::slice::from_ref(&a.joints), &view, false, &mut samples);
-            }
+        for a in frames.iter().flat_map(|f| &f.arms) {
+            sample_polylines(std::slice::from_ref(&a.joints), &view, false, &mut samples);
         }
         sample_polylines(&[scene.desired.to_vec()], &view, false, &mut samples);
         let labels: Vec<&str> = legend.iter().map(|l| l.0.as_str()).collect();
         let mut v = view;
         place_legend(&samples, &mut v, layout.plot_px(dims), legend_size(&labels, ANIM_LEGEND), false)
     };
-    let stage = Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner };
+    Ok(Stage { title, scene, view, layout, desired: clip_polyline(scene.desired, &view), legend, corner })
+}
 
-    let (w, h) = (GIF_SIZE.0 as usize, GIF_SIZE.1 as usize);
+/// Panels side by side, each [`GIF_SIZE`], one frame of every panel per GIF frame (the panels'
+/// frame lists have one length; a shorter one shows its last frame). `still`: a PNG of the last.
+pub(super) fn write_animation(path: &Path, panels: &[AnimPanel], frame_ms: u32, still: Option<&Path>) -> Result<()> {
+    let stages: Vec<Stage> = panels.iter().map(|p| stage(p.title, &p.scene, p.frames, p.bounds, GIF_SIZE)).collect::<Result<_>>()?;
+    let size = (GIF_SIZE.0 * panels.len().max(1) as u32, GIF_SIZE.1);
+    let (w, h) = (size.0 as usize, size.1 as usize);
     let file = std::fs::File::create(path).map_err(crate::error::io("creating", path))?;
     let mut gif = GifFrames::new(std::io::BufWriter::new(file), w, h)?;
     let delay_cs = ((frame_ms + 5) / 10).min(u16::MAX as u32) as u16;
     let mut rgb = vec![255u8; w * h * 3];
-    let mut traces: Vec<Vec<(f64, f64)>> = vec![];
-    for k in 0..frames.len().max(1) {
-        let frame = frames.get(k);
-        if let Some(f) = frame {
-            if traces.len() < f.arms.len() {
-                traces.resize(f.arms.len(), vec![]);
-            }
-            for (i, a) in f.arms.iter().enumerate() {
-                let hand = a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN));
-                traces[i].push(hand);
+    let mut traces: Vec<Vec<Vec<(f64, f64)>>> = vec![vec![]; panels.len()];
+    let n = panels.iter().map(|p| p.frames.len()).max().unwrap_or(0);
+    let draw = |root: DrawingArea<BitMapBackend, Shift>, k: usize, traces: &[Vec<Vec<(f64, f64)>>]| -> Result<()> {
+        let areas = if panels.len() == 1 { vec![root.clone()] } else { root.split_evenly((1, panels.len())) };
+        for ((a, st), (p, tr)) in areas.iter().zip(&stages).zip(panels.iter().zip(traces)) {
+            draw_frame(a, st, p.frames.get(k.min(p.frames.len().saturating_sub(1))), tr)?;
+        }
+        root.present().map_err(draw_err)
+    };
+    for k in 0..n.max(1) {
+        for (p, tr) in panels.iter().zip(traces.iter_mut()) {
+            if let Some(f) = p.frames.get(k) {
+                tr.resize(tr.len().max(f.arms.len()), vec![]);
+                for (i, a) in f.arms.iter().enumerate() {
+                    tr[i].push(a.joints.last().copied().unwrap_or((f64::NAN, f64::NAN)));
+                }
             }
         }
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, GIF_SIZE).into_drawing_area();
-            draw_frame(&root, &stage, frame, &traces)?;
-            root.present().map_err(draw_err)?;
-        }
+        draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(), k, &traces)?;
         gif.frame(&rgb, delay_cs)?;
     }
     gif.finish()?;
+    if let Some(still) = still {
+        draw(BitMapBackend::new(still, size).into_drawing_area(), n.saturating_sub(1), &traces)?;
+    }
     Ok(())
 }
 
-fn draw_frame<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>],
-) -> Result<()> {
-    let ink = BITMAP;
-    let view = &st.view;
+fn draw_frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, st: &Stage, frame: Option<&Frame>, traces: &[Vec<(f64, f64)>]) -> Result<()> {
+    let (ink, view) = (BITMAP, &st.view);
     root.fill(&WHITE).map_err(draw_err)?;
-    let heading = match frame {
-        Some(f) if f.t.is_finite() => format!("{}   t = {:.2} s", st.title, f.t),
-        _ => st.title.to_string(),
-    };
+    let heading = frame.filter(|f| f.t.is_finite()).map_or(st.title.to_string(), |f| format!("{}   t = {:.2} s", st.title, f.t));
     let body = split_title(root, &heading, ANIM_TITLE_PX, ink)?;
-    let mut chart = st.layout.build(&body, view)?;
-    draw_grid(&mut chart, 8, 8, true)?;
-    let ax = AxisText {
-        x: Some((8, st.scene.x_label)),
-        y: Some((8, st.scene.y_label)),
-        y_right: false,
-        tick_px: ANIM_TICK_PX,
-        desc_px: ANIM_DESC_PX,
-        y_area: st.layout.y_area,
-        x_area: st.layout.x_area,
-    };
-    label_axes(&body, &chart, view, &ax, ink)?;
+    let mut chart = st.layout.axes(&body, view, Some((8, st.scene.x_label)), (8, st.scene.y_label), true, (ANIM_TICK_PX, ANIM_DESC_PX), ink)?;
 
+    // A filled outline (a table top seen in projection) under everything.
+    if st.scene.outline.len() > 2 {
+        chart.draw_series(std::iter::once(Polygon::new(st.scene.outline.to_vec(), RGBColor(228, 228, 228).filled()))).map_err(draw_err)?;
+    }
     // The table: hatching below a thick grey line.
     if let Some(ty) = st.scene.table_y.filter(|y| y.is_finite() && *y >= view.y.0 && *y <= view.y.1) {
         let plot = chart.plotting_area().strip_coord_spec();
-        let base = plot.get_base_pixel();
         let (pw, ph) = plot.dim_in_pixel();
-        let (pw, ph) = (pw as i32, ph as i32);
-        let py = chart.backend_coord(&(view.x.0, ty)).1 - base.1;
+        let (pw, ph, py) = (pw as i32, ph as i32, chart.backend_coord(&(view.x.0, ty)).1 - plot.get_base_pixel().1);
         let depth = 12.min(ph - py);
         let hatch = RGBColor(160, 160, 160).stroke_width(1);
         let mut x = 0;
         while depth > 0 && x < pw + depth {
             // A line from (x, py) down-left to (x - depth, py + depth), clipped to the plot.
-            let (mut x0, mut y0, mut x1, mut y1) = (x - depth, py + depth, x, py);
-            if x0 < 0 {
-                y0 += x0;
-                x0 = 0;
-            }
-            if x1 > pw {
-                y1 += x1 - pw;
-                x1 = pw;
-            }
+            let (x0, y0) = if x < depth { (0, py + x) } else { (x - depth, py + depth) };
+            let (x1, y1) = if x > pw { (pw, py + x - pw) } else { (x, py) };
             if x1 > x0 {
                 plot.draw(&PathElement::new(vec![(x0, y0), (x1, y1)], hatch)).map_err(draw_err)?;
             }
             x += 8;
         }
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(view.x.0, ty), (view.x.1, ty)],
-                RGBColor(110, 110, 110).stroke_width(4),
-            )))
-            .map_err(draw_err)?;
+        let line = PathElement::new(vec![(view.x.0, ty), (view.x.1, ty)], RGBColor(110, 110, 110).stroke_width(4));
+        chart.draw_series(std::iter::once(line)).map_err(draw_err)?;
     }
 
     let dash = RGBColor(60, 60, 60).stroke_width(2);
@@ -260,6 +224,10 @@ fn draw_frame<DB: DrawingBackend>(
         }
     }
     draw_markers(&body, &mut chart, st.scene.markers, view, ink)?;
+    if let Some(f) = frame.filter(|f| !f.marks.is_empty()) {
+        let marks: Vec<Marker> = f.marks.iter().map(|(l, x, y)| Marker { label: l, x: *x, y: *y }).collect();
+        draw_markers(&body, &mut chart, &marks, view, ink)?;
+    }
     let entries: Vec<(&str, Glyph)> = st.legend.iter().map(|(l, g)| (l.as_str(), *g)).collect();
     draw_legend(&chart, st.corner, &entries, ANIM_LEGEND, ink)?;
     Ok(())
@@ -271,30 +239,19 @@ fn draw_arm<DB: DrawingBackend>(chart: &mut Chart2d<DB>, arm: &ArmPose, view: &V
         chart.draw_series(LineSeries::new(run, c.stroke_width(5))).map_err(draw_err)?;
     }
     let n = arm.joints.len();
-    for (i, &p) in arm.joints.iter().enumerate() {
-        if !(p.0.is_finite() && p.1.is_finite() && view.contains(p)) {
-            continue;
-        }
-        let res = if i == 0 {
-            // The base: a dark square.
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled()),
-            ))
+    for (i, &p) in arm.joints.iter().enumerate().filter(|(_, p)| p.0.is_finite() && p.1.is_finite() && view.contains(**p)) {
+        // The base a dark square, the hand a dot, the joints rings.
+        if i == 0 {
+            chart.draw_series(std::iter::once(EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], RGBColor(60, 60, 60).filled())))
         } else if i + 1 == n {
             chart.draw_series(std::iter::once(Circle::new(p, 5, c.filled())))
         } else {
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(p) + Circle::new((0, 0), 4, WHITE.filled()) + Circle::new((0, 0), 4, c.stroke_width(2)),
-            ))
-        };
-        res.map_err(draw_err)?;
+            chart.draw_series(std::iter::once(EmptyElement::at(p) + Circle::new((0, 0), 4, WHITE.filled()) + Circle::new((0, 0), 4, c.stroke_width(2))))
+        }
+        .map_err(draw_err)?;
     }
     Ok(())
 }
-
-// ---------------------------------------------------------------------------------------------
-// GIF encoding
-// ---------------------------------------------------------------------------------------------
 
 /// Palette index meaning "unchanged since the previous frame".
 pub(super) const GIF_TRANSPARENT: u8 = 255;
@@ -311,40 +268,23 @@ pub(super) fn gif_palette() -> &'static GifPalette {
     static P: OnceLock<GifPalette> = OnceLock::new();
     P.get_or_init(|| {
         let mut colours: Vec<[u8; 3]> = vec![[255, 255, 255], [0, 0, 0]];
-        for i in 1..34u32 {
-            let v = (i * 255 / 34) as u8;
-            colours.push([v, v, v]);
-        }
-        for c in PALETTE {
-            for a in [1.0, 0.8, 0.6, 0.45, 0.3, 0.15] {
-                let m = |v: u8| (v as f64 * a + 255.0 * (1.0 - a)).round() as u8;
-                colours.push([m(c.0), m(c.1), m(c.2)]);
-            }
-        }
-        for r in [0u8, 64, 128, 191, 255] {
-            for g in [0u8, 51, 102, 153, 204, 255] {
-                for b in [0u8, 64, 128, 191, 255] {
-                    colours.push([r, g, b]);
-                }
-            }
-        }
+        colours.extend((1..34u32).map(|i| [(i * 255 / 34) as u8; 3]));
+        let blend = |v: u8, a: f64| (v as f64 * a + 255.0 * (1.0 - a)).round() as u8;
+        colours.extend(PALETTE.iter().flat_map(|c| [1.0, 0.8, 0.6, 0.45, 0.3, 0.15].map(|a| [blend(c.0, a), blend(c.1, a), blend(c.2, a)])));
+        let (rb, gs) = ([0u8, 64, 128, 191, 255], [0u8, 51, 102, 153, 204, 255]);
+        colours.extend(rb.into_iter().flat_map(|r| gs.into_iter().flat_map(move |g| rb.into_iter().map(move |b| [r, g, b]))));
         debug_assert!(colours.len() <= GIF_TRANSPARENT as usize);
-        let lut = (0..1usize << 15)
-            .map(|k| {
-                let rgb = [((k >> 10) & 31) << 3 | 4, ((k >> 5) & 31) << 3 | 4, (k & 31) << 3 | 4];
-                let d = |c: &[u8; 3]| {
-                    let e = |i: usize| c[i] as i32 - rgb[i] as i32;
-                    2 * e(0) * e(0) + 4 * e(1) * e(1) + 3 * e(2) * e(2)
-                };
-                (0..colours.len()).min_by_key(|&i| d(&colours[i])).unwrap_or(0) as u8
-            })
-            .collect();
+        // Nearest by a weighted squared distance (green counts most, as the eye sees it).
+        let nearest = |k: usize| {
+            let rgb = [((k >> 10) & 31) << 3 | 4, ((k >> 5) & 31) << 3 | 4, (k & 31) << 3 | 4];
+            let d = |c: &[u8; 3]| (0..3).map(|i| [2, 4, 3][i] * (c[i] as i32 - rgb[i] as i32).pow(2)).sum::<i32>();
+            (0..colours.len()).min_by_key(|&i| d(&colours[i])).unwrap_or(0) as u8
+        };
+        let lut = (0..1usize << 15).map(nearest).collect();
         GifPalette { colours, lut }
     })
 }
 
-/// A looping GIF89a written frame by frame: each frame is mapped through [`gif_palette`] and only
-/// its changed rectangle is stored, unchanged pixels inside it transparent.
 /// A looping GIF written frame by frame: each frame is mapped through [`gif_palette`] and only
 /// its changed rectangle is stored, unchanged pixels inside it transparent.
 pub(super) struct GifFrames<W: Write> {
@@ -379,11 +319,8 @@ impl<W: Write> GifFrames<W> {
         if self.first {
             (x0, y0, x1, y1) = (0, 0, w, h);
         } else {
-            for y in 0..h {
+            for y in (0..h).filter(|y| self.cur[y * w..(y + 1) * w] != self.prev[y * w..(y + 1) * w]) {
                 let (a, b) = (&self.cur[y * w..(y + 1) * w], &self.prev[y * w..(y + 1) * w]);
-                if a == b {
-                    continue;
-                }
                 let l = a.iter().zip(b).position(|(p, q)| p != q).unwrap_or(0);
                 let r = w - a.iter().rev().zip(b.iter().rev()).position(|(p, q)| p != q).unwrap_or(0);
                 (x0, x1, y0, y1) = (x0.min(l), x1.max(r), y0.min(y), y + 1);
@@ -394,22 +331,11 @@ impl<W: Write> GifFrames<W> {
         }
         let transparent = !self.first;
         let (cur, prev) = (&self.cur, &self.prev);
-        let pixels: Vec<u8> = (y0..y1)
-            .flat_map(|y| (x0..x1).map(move |x| y * w + x))
-            .map(|i| if transparent && cur[i] == prev[i] { GIF_TRANSPARENT } else { cur[i] })
-            .collect();
+        let pixels: Vec<u8> = (y0..y1).flat_map(|y| (x0..x1).map(move |x| y * w + x)).map(|i| if transparent && cur[i] == prev[i] { GIF_TRANSPARENT } else { cur[i] }).collect();
         // Keep the previous frame under this one; its unchanged pixels show through.
-        let frame = gif::Frame {
-            delay: delay_cs,
-            dispose: gif::DisposalMethod::Keep,
-            transparent: transparent.then_some(GIF_TRANSPARENT),
-            left: x0 as u16,
-            top: y0 as u16,
-            width: (x1 - x0) as u16,
-            height: (y1 - y0) as u16,
-            buffer: Cow::Owned(pixels),
-            ..gif::Frame::default()
-        };
+        let (left, top, width, height) = (x0 as u16, y0 as u16, (x1 - x0) as u16, (y1 - y0) as u16);
+        let (dispose, transparent) = (gif::DisposalMethod::Keep, transparent.then_some(GIF_TRANSPARENT));
+        let frame = gif::Frame { delay: delay_cs, dispose, transparent, left, top, width, height, buffer: Cow::Owned(pixels), ..gif::Frame::default() };
         self.enc.write_frame(&frame)?;
         std::mem::swap(&mut self.cur, &mut self.prev);
         self.first = false;

@@ -20,10 +20,7 @@ pub(super) fn finite_extent(values: impl IntoIterator<Item = f64>) -> Option<(f6
 /// A drawable range from a data extent: `frac` of the span added on each side; a constant value
 /// gets +-10 % of itself (+-1 around zero); no data gives 0..1.
 pub(super) fn padded_range(extent: Option<(f64, f64)>, frac: f64) -> Result<(f64, f64)> {
-    let (lo, hi) = match extent {
-        None => return Ok((0.0, 1.0)),
-        Some(e) => e,
-    };
+    let Some((lo, hi)) = extent else { return Ok((0.0, 1.0)) };
     let span = hi - lo;
     if !span.is_finite() {
         bail!("data range {lo:e} .. {hi:e} is too large to plot");
@@ -67,24 +64,9 @@ pub(super) fn max_tick_width(lo: f64, hi: f64, n: usize) -> u32 {
 
 /// Split a series into runs of consecutive finite points.
 pub(super) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
-    let mut runs = vec![];
-    let mut cur = vec![];
-    for (&a, &b) in x.iter().zip(y) {
-        if a.is_finite() && b.is_finite() {
-            cur.push((a, b));
-        } else if !cur.is_empty() {
-            runs.push(std::mem::take(&mut cur));
-        }
-    }
-    if !cur.is_empty() {
-        runs.push(cur);
-    }
-    runs
+    let pts: Vec<(f64, f64)> = x.iter().copied().zip(y.iter().copied()).collect();
+    pts.split(|p| !(p.0.is_finite() && p.1.is_finite())).filter(|r| !r.is_empty()).map(|r| r.to_vec()).collect()
 }
-
-// ---------------------------------------------------------------------------------------------
-// Layout, axes, legends
-// ---------------------------------------------------------------------------------------------
 
 /// Pixel layout of one chart inside its area: margins and label-area sizes.
 #[derive(Clone, Copy, Debug)]
@@ -93,6 +75,7 @@ pub(super) struct Layout {
     pub right: u32,
     pub left: u32,
     pub bottom: u32,
+    /// Height of the x label area and width of the y label area.
     pub x_area: u32,
     pub y_area: u32,
 }
@@ -104,43 +87,37 @@ impl Layout {
         (w.max(10.0), h.max(10.0))
     }
     pub fn build<'a, DB: DrawingBackend>(&self, area: &'a DrawingArea<DB, Shift>, view: &View) -> Result<Chart2d<'a, DB>> {
-        ChartBuilder::on(area)
-            .margin_top(self.top)
-            .margin_right(self.right)
-            .margin_left(self.left)
-            .margin_bottom(self.bottom)
-            .x_label_area_size(self.x_area)
-            .y_label_area_size(self.y_area)
-            .build_cartesian_2d(view.x.0..view.x.1, view.y.0..view.y.1)
-            .map_err(draw_err)
+        let mut b = ChartBuilder::on(area);
+        b.margin_top(self.top).margin_right(self.right).margin_left(self.left).margin_bottom(self.bottom);
+        b.x_label_area_size(self.x_area).y_label_area_size(self.y_area).build_cartesian_2d(view.x.0..view.x.1, view.y.0..view.y.1).map_err(draw_err)
+    }
+
+    /// The chart on `area` with its grid (`x_grid`: vertical lines too), ticks and axis labels:
+    /// `x` and `y` are (number of labels, title), `px` the tick and title text sizes.
+    #[allow(clippy::too_many_arguments)]
+    pub fn axes<'a, DB: DrawingBackend>(
+        &self, area: &'a DrawingArea<DB, Shift>, view: &View, x: Option<(usize, &str)>, y: (usize, &str), x_grid: bool, px: (u32, u32), ink: Ink,
+    ) -> Result<Chart2d<'a, DB>> {
+        let mut chart = self.build(area, view)?;
+        draw_grid(&mut chart, x.map_or(0, |x| x.0), y.0, x_grid)?;
+        label_axes(area, &chart, view, &AxisText::new(x, Some(y), self, px), ink)?;
+        Ok(chart)
     }
 }
 
 /// Layout for an axis pair with tick labels over the given ranges.
-pub(super) fn axis_layout(
-    x: (f64, f64), y: (f64, f64), x_labels: usize, y_labels: usize, tick_px: u32, desc_px: u32,
-) -> Layout {
+pub(super) fn axis_layout(x: (f64, f64), y: (f64, f64), x_labels: usize, y_labels: usize, tick_px: u32, desc_px: u32) -> Layout {
     let tick_h = text_size("0123456789", tick_px).1;
     let desc_h = text_size("Ag", desc_px).1;
     let scale = tick_px as f64 / TICK_PX as f64;
     let y_w = (max_tick_width(y.0, y.1, y_labels) as f64 * scale) as u32;
     let x_w = (max_tick_width(x.0, x.1, x_labels) as f64 * scale) as u32;
-    Layout {
-        top: tick_h / 2 + 6,
-        right: (x_w / 2 + 8).max(16),
-        left: 8,
-        bottom: 6,
-        x_area: tick_h + desc_h + 24,
-        y_area: y_w + 14 + desc_h + 12,
-    }
+    Layout { top: tick_h / 2 + 6, right: (x_w / 2 + 8).max(16), left: 8, bottom: 6, x_area: tick_h + desc_h + 24, y_area: y_w + 14 + desc_h + 12 }
 }
 
 /// A range pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct View {
-    pub x: (f64, f64),
-    pub y: (f64, f64),
-}
+pub(super) struct View { pub x: (f64, f64), pub y: (f64, f64) }
 
 impl View {
     /// Widen one axis so a data unit is as long in x as in y on a plot of `px` pixels.
@@ -170,19 +147,11 @@ pub(super) type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf6
 
 /// Grid lines and tick marks without labels (plotters would draw the labels with misplaced
 /// glyphs; [`label_axes`] draws them).
-pub(super) fn draw_grid<DB: DrawingBackend>(
-    chart: &mut Chart2d<DB>, x_labels: usize, y_labels: usize, x_grid: bool,
-) -> Result<()> {
+pub(super) fn draw_grid<DB: DrawingBackend>(chart: &mut Chart2d<DB>, x_labels: usize, y_labels: usize, x_grid: bool) -> Result<()> {
     let blank = |_: &f64| String::new();
     let mut mesh = chart.configure_mesh();
-    mesh.x_labels(x_labels)
-        .y_labels(y_labels)
-        .x_label_formatter(&blank)
-        .y_label_formatter(&blank)
-        .bold_line_style(GRID)
-        .light_line_style(GRID_LIGHT)
-        .max_light_lines(4)
-        .axis_style(AXIS);
+    mesh.x_labels(x_labels).y_labels(y_labels).x_label_formatter(&blank).y_label_formatter(&blank);
+    mesh.bold_line_style(GRID).light_line_style(GRID_LIGHT).max_light_lines(4).axis_style(AXIS);
     if !x_grid {
         mesh.disable_x_mesh();
     }
@@ -204,16 +173,20 @@ pub(super) struct AxisText<'s> {
     pub x_area: u32,
 }
 
-pub(super) fn label_axes<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>, chart: &Chart2d<DB>, view: &View, ax: &AxisText, ink: Ink,
-) -> Result<()> {
+impl<'s> AxisText<'s> {
+    /// Labels left and below, the label areas of `layout`, text sizes `px` = (ticks, titles).
+    pub fn new(x: Option<(usize, &'s str)>, y: Option<(usize, &'s str)>, layout: &Layout, px: (u32, u32)) -> Self {
+        Self { x, y, y_right: false, tick_px: px.0, desc_px: px.1, y_area: layout.y_area, x_area: layout.x_area }
+    }
+}
+
+pub(super) fn label_axes<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart2d<DB>, view: &View, ax: &AxisText, ink: Ink) -> Result<()> {
     let base = area.get_base_pixel();
     let plot = chart.plotting_area().strip_coord_spec();
     let pb = plot.get_base_pixel();
     let (pw, ph) = plot.dim_in_pixel();
     let (rx, ry, pw, ph) = (pb.0 - base.0, pb.1 - base.1, pw as i32, ph as i32);
-    let tick = Txt::new(ax.tick_px);
-    let desc = Txt::new(ax.desc_px);
+    let (tick, desc) = (Txt::new(ax.tick_px), Txt::new(ax.desc_px));
     if let Some((n, title)) = ax.x {
         let f = tick_formatter(view.x.0, view.x.1, n);
         for v in ticks(view.x.0, view.x.1, n) {
@@ -225,47 +198,28 @@ pub(super) fn label_axes<DB: DrawingBackend>(
     }
     if let Some((n, title)) = ax.y {
         let f = tick_formatter(view.y.0, view.y.1, n);
+        // Ticks beside the axis, the title beyond them reading along it (down on the right).
+        let (h, tx, title_x, rot) = if ax.y_right { (HPos::Left, rx + pw + 10, rx + pw + ax.y_area as i32 - 2, Rot::Down) } else { (HPos::Right, rx - 10, rx - ax.y_area as i32 + 2, Rot::Up) };
         for v in ticks(view.y.0, view.y.1, n) {
-            let py = chart.backend_coord(&(view.x.0, v)).1 - base.1;
-            if ax.y_right {
-                put_text(area, &f(&v), tick.at(HPos::Left, VPos::Center), (rx + pw + 10, py), ink)?;
-            } else {
-                put_text(area, &f(&v), tick.at(HPos::Right, VPos::Center), (rx - 10, py), ink)?;
-            }
+            put_text(area, &f(&v), tick.at(h, VPos::Center), (tx, chart.backend_coord(&(view.x.0, v)).1 - base.1), ink)?;
         }
-        if ax.y_right {
-            let at = (rx + pw + ax.y_area as i32 - 2, ry + ph / 2);
-            put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(Rot::Down), at, ink)?;
-        } else {
-            let at = (rx - ax.y_area as i32 + 2, ry + ph / 2);
-            put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(Rot::Up), at, ink)?;
-        }
+        put_text(area, title, desc.at(HPos::Center, VPos::Top).rot(rot), (title_x, ry + ph / 2), ink)?;
     }
     Ok(())
 }
 
 /// A legend entry's sample.
 #[derive(Clone, Copy, Debug)]
-pub(super) enum Glyph {
-    Line(Style, RGBColor),
-    Thick(RGBColor),
-    Bar(RGBColor),
-}
+pub(super) enum Glyph { Line(Style, RGBColor), Thick(RGBColor), Bar(RGBColor) }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Corner {
-    UpperRight,
-    UpperLeft,
-    LowerRight,
-    LowerLeft,
-    UpperMiddle,
-    LowerMiddle,
-}
+pub(super) enum Corner { UpperRight, UpperLeft, LowerRight, LowerLeft, UpperMiddle, LowerMiddle }
 
 pub(super) const LEGEND_PAD: f64 = 7.0;
 pub(super) const LEGEND_GLYPH: f64 = 28.0;
 pub(super) const LEGEND_GAP: f64 = 6.0;
 pub(super) const LEGEND_INSET: f64 = 6.0;
+pub(super) const LEGEND_COL_GAP: f64 = 16.0;
 
 pub(super) fn legend_row(px: u32) -> f64 {
     (px as f64 * 1.45).round()
@@ -273,12 +227,7 @@ pub(super) fn legend_row(px: u32) -> f64 {
 
 /// How a legend is laid out: text size, and entries in a column or in one row (for short plots).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct LegendStyle {
-    pub px: u32,
-    pub horizontal: bool,
-}
-
-pub(super) const LEGEND_COL_GAP: f64 = 16.0;
+pub(super) struct LegendStyle { pub px: u32, pub horizontal: bool }
 
 /// Legend box size in pixels and each entry's (glyph x, row centre y) inside it.
 pub(super) fn legend_slots(labels: &[&str], ls: LegendStyle) -> ((f64, f64), Vec<(f64, f64)>) {
@@ -338,16 +287,12 @@ pub(super) fn sample_polylines(runs: &[Vec<(f64, f64)>], view: &View, points_onl
 /// The legend corner covering the fewest samples (normalised plot coordinates), with some
 /// clearance. If every corner covers data and `may_widen`, the y range is widened upwards so the
 /// top band is free and the legend goes top right.
-pub(super) fn place_legend(
-    samples: &[(f64, f64)], view: &mut View, plot_px: (f64, f64), legend: (f64, f64), may_widen: bool,
-) -> Corner {
+pub(super) fn place_legend(samples: &[(f64, f64)], view: &mut View, plot_px: (f64, f64), legend: (f64, f64), may_widen: bool) -> Corner {
     use Corner::*;
     let (lw, lh) = (legend.0 / plot_px.0, legend.1 / plot_px.1);
     let (ix, iy) = (LEGEND_INSET / plot_px.0, LEGEND_INSET / plot_px.1);
     let (cx, cy) = (8.0 / plot_px.0, 8.0 / plot_px.1);
-    let count = |x0: f64, y0: f64| {
-        samples.iter().filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy).count()
-    };
+    let count = |x0: f64, y0: f64| samples.iter().filter(|p| p.0 >= x0 - cx && p.0 <= x0 + lw + cx && p.1 >= y0 - cy && p.1 <= y0 + lh + cy).count();
     let cands = [
         (UpperRight, 1.0 - ix - lw, 1.0 - iy - lh),
         (UpperLeft, ix, 1.0 - iy - lh),
@@ -356,14 +301,12 @@ pub(super) fn place_legend(
         (UpperMiddle, 0.5 - lw / 2.0, 1.0 - iy - lh),
         (LowerMiddle, 0.5 - lw / 2.0, iy),
     ];
-    let (best, hits) =
-        cands.iter().map(|&(pos, x0, y0)| (pos, count(x0, y0))).min_by_key(|&(_, c)| c).unwrap_or((UpperRight, 0));
+    let (best, hits) = cands.iter().map(|&(pos, x0, y0)| (pos, count(x0, y0))).min_by_key(|&(_, c)| c).unwrap_or((UpperRight, 0));
     if hits == 0 || !may_widen || lh >= 0.5 {
         return best;
     }
     let band = lh + iy + 2.0 * cy;
-    let span = view.y.1 - view.y.0;
-    view.y.1 = view.y.0 + span / (1.0 - band);
+    view.y.1 = view.y.0 + (view.y.1 - view.y.0) / (1.0 - band);
     UpperRight
 }
 
@@ -389,26 +332,17 @@ pub(super) fn draw_glyph<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: G
 }
 
 /// A legend box in a corner of the chart's plot area.
-pub(super) fn draw_legend<DB: DrawingBackend>(
-    chart: &Chart2d<DB>, corner: Corner, entries: &[(&str, Glyph)], ls: LegendStyle, ink: Ink,
-) -> Result<()> {
+pub(super) fn draw_legend<DB: DrawingBackend>(chart: &Chart2d<DB>, corner: Corner, entries: &[(&str, Glyph)], ls: LegendStyle, ink: Ink) -> Result<()> {
     if entries.is_empty() {
         return Ok(());
     }
     let plot = chart.plotting_area().strip_coord_spec();
-    let (pw, ph) = plot.dim_in_pixel();
+    let (pw, ph) = (plot.dim_in_pixel().0 as f64, plot.dim_in_pixel().1 as f64);
     let labels: Vec<&str> = entries.iter().map(|e| e.0).collect();
     let ((w, h), slots) = legend_slots(&labels, ls);
-    let (pw, ph) = (pw as f64, ph as f64);
-    let x0 = match corner {
-        Corner::UpperLeft | Corner::LowerLeft => LEGEND_INSET,
-        Corner::UpperRight | Corner::LowerRight => pw - w - LEGEND_INSET,
-        Corner::UpperMiddle | Corner::LowerMiddle => (pw - w) / 2.0,
-    };
-    let y0 = match corner {
-        Corner::UpperLeft | Corner::UpperRight | Corner::UpperMiddle => LEGEND_INSET,
-        _ => ph - h - LEGEND_INSET,
-    };
+    use Corner::*;
+    let x0 = match corner { UpperLeft | LowerLeft => LEGEND_INSET, UpperRight | LowerRight => pw - w - LEGEND_INSET, UpperMiddle | LowerMiddle => (pw - w) / 2.0 };
+    let y0 = if matches!(corner, UpperLeft | UpperRight | UpperMiddle) { LEGEND_INSET } else { ph - h - LEGEND_INSET };
     let (x0, y0, x1, y1) = (x0 as i32, y0 as i32, (x0 + w) as i32, (y0 + h) as i32);
     plot.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.mix(0.92).filled())).map_err(draw_err)?;
     plot.draw(&Rectangle::new([(x0, y0), (x1, y1)], RGBColor(170, 170, 170).stroke_width(1))).map_err(draw_err)?;
