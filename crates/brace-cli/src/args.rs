@@ -5,7 +5,7 @@ use brace::study::scenario::show;
 use brace::units::parse_scalar;
 
 fn in_range(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
-    let v = parse_scalar(s)?;
+    let v = parse_scalar(s).map_err(|e| e.to_string())?;
     if v >= lo && v <= hi {
         Ok(v)
     } else {

@@ -1,9 +1,13 @@
 //! Python bindings of brace: the extension module `brace._brace`, re-exported as `brace`.
 //!
 //! Thin over the library: convert the arguments, call `brace`, convert the results back. Every
-//! long computation runs with the GIL released; bad input raises `ValueError`, a numerical
-//! failure of a simulation `RuntimeError`, each with the message the CLI prints; a panic is
-//! caught and raised as `RuntimeError`, never unwound into Python.
+//! long computation runs with the GIL released. Errors raise by the [`ErrorKind`] of the
+//! library's typed error, never by reading its message: bad input `brace.InputError` (a
+//! `ValueError`), a numerical failure of a simulation `brace.SimulationError` (a
+//! `RuntimeError`), a file that cannot be read or written `brace.FileError` (an `OSError` and an
+//! `InputError`), each with the message the CLI prints and the attributes `kind` and `variant`
+//! (the error's variant name); a panic is caught and raised as `SimulationError`, never unwound
+//! into Python.
 
 use brace::study::optimize::{
     check_box, grid_axes, grid_costs, optimize_scenario, optimize_scenario_with_grid, optimum_json, pareto_axis, parse_var, Objective, Pareto, Var,
@@ -11,7 +15,8 @@ use brace::study::optimize::{
 use brace::study::sweep::{check_points, decode_row, done_rows, encode_row, parse_axis, points, run_one, run_points, run_sweep, Axis, Plan, Row, Shard, Spec, Store, SweepError, CHECK_ALL_UP_TO};
 use brace::study::{RunOutput, Scenario as CoreScenario};
 use brace::terms::DynamicsTerms;
-use brace::Model;
+use brace::study::scenario::{Override, ScenarioDoc};
+use brace::{ErrorKind, Model};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -21,23 +26,96 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Why a call failed, decided where the library knows: bad input or a numerical failure.
-enum Failure {
-    /// Bad input: a file, a key, a value, a shape (ValueError).
-    Input(String),
-    /// The simulation failed (RuntimeError).
-    Numerical(String),
-    /// A file could not be written or read (OSError).
-    Io(String),
+pyo3::create_exception!(brace, InputError, PyValueError, "Bad input: a file, a key, a value, a vector's shape (a ValueError).");
+pyo3::create_exception!(brace, SimulationError, PyRuntimeError, "A computation that failed on valid input: a simulation, an optimisation (a RuntimeError).");
+
+/// `brace.FileError(InputError, OSError)`: a file that cannot be read or written. A class of two
+/// bases, so made by `type()` when the module is initialised.
+static FILE_ERROR: pyo3::sync::PyOnceLock<Py<pyo3::types::PyType>> = pyo3::sync::PyOnceLock::new();
+
+fn file_error(py: Python<'_>) -> PyResult<&Bound<'_, pyo3::types::PyType>> {
+    FILE_ERROR
+        .get_or_try_init(py, || -> PyResult<Py<pyo3::types::PyType>> {
+            let bases = PyTuple::new(py, [py.get_type::<InputError>().into_any(), py.get_type::<PyOSError>().into_any()])?;
+            let dict = PyDict::new(py);
+            dict.set_item("__module__", "brace")?;
+            dict.set_item("__doc__", "A file that cannot be read or written (an OSError, and an InputError: the input names it).")?;
+            let t = py.import("builtins")?.getattr("type")?.call1(("FileError", bases, dict))?;
+            Ok(t.cast_into::<pyo3::types::PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+/// Why a call failed: the kind of the library's typed error (or of a check made here), the
+/// error's variant name, and the message.
+struct Failure {
+    kind: ErrorKind,
+    variant: String,
+    message: String,
+}
+
+impl Failure {
+    fn input(message: String) -> Failure {
+        Failure { kind: ErrorKind::Input, variant: "Input".into(), message }
+    }
+
+    fn numerical(message: String) -> Failure {
+        Failure { kind: ErrorKind::Numerical, variant: "Numerical".into(), message }
+    }
+
+    /// A typed error: its kind and variant, and `message` (its text, or the text with a context).
+    fn of(kind: ErrorKind, e: &dyn std::fmt::Debug, message: String) -> Failure {
+        Failure { kind, variant: variant_name(e), message }
+    }
+}
+
+/// The variant of an error as its derived `Debug` names it (`Value` of `Value("...")`, `Run` of
+/// `Run { .. }`): the type's own name for the variant, not its message.
+fn variant_name(e: &dyn std::fmt::Debug) -> String {
+    format!("{e:?}").chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect()
+}
+
+macro_rules! failure_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Failure {
+                Failure::of(e.kind(), &e, e.to_string())
+            }
+        }
+    )*};
+}
+failure_from!(
+    brace::ModelError,
+    brace::terms::TermsError,
+    brace::sim::SimError,
+    SweepError,
+    brace::study::optimize::OptimizeError,
+    brace::units::UnitsError
+);
+
+impl From<brace::study::ScenarioError> for Failure {
+    fn from(e: brace::study::ScenarioError) -> Failure {
+        Failure::of(e.kind(), &e.problem, e.to_string())
+    }
 }
 
 impl From<Failure> for PyErr {
     fn from(f: Failure) -> PyErr {
-        match f {
-            Failure::Input(m) => PyValueError::new_err(m),
-            Failure::Numerical(m) => PyRuntimeError::new_err(m),
-            Failure::Io(m) => PyOSError::new_err(m),
-        }
+        Python::attach(|py| {
+            let err = match f.kind {
+                ErrorKind::Input => InputError::new_err(f.message),
+                ErrorKind::Numerical => SimulationError::new_err(f.message),
+                ErrorKind::Io => match file_error(py) {
+                    Ok(t) => PyErr::from_type(t.clone(), f.message),
+                    Err(e) => return e,
+                },
+            };
+            let value = err.value(py);
+            // The attributes are an addition: an exception that refuses them is raised as it is.
+            let _ = value.setattr("kind", f.kind.name());
+            let _ = value.setattr("variant", f.variant);
+            err
+        })
     }
 }
 
@@ -53,7 +131,7 @@ where
 {
     py.detach(move || {
         std::panic::catch_unwind(AssertUnwindSafe(f))
-            .unwrap_or_else(|p| Err(Failure::Numerical(format!("internal error in brace (please report it): {}", panic_text(&*p)))))
+            .unwrap_or_else(|p| Err(Failure::numerical(format!("internal error in brace (please report it): {}", panic_text(&*p)))))
     })
     .map_err(PyErr::from)
 }
@@ -61,7 +139,7 @@ where
 /// Run `f` holding the GIL (quick library calls); a panic becomes a RuntimeError.
 fn guarded<T>(f: impl FnOnce() -> Result<T, Failure>) -> PyResult<T> {
     std::panic::catch_unwind(AssertUnwindSafe(f))
-        .unwrap_or_else(|p| Err(Failure::Numerical(format!("internal error in brace (please report it): {}", panic_text(&*p)))))
+        .unwrap_or_else(|p| Err(Failure::numerical(format!("internal error in brace (please report it): {}", panic_text(&*p)))))
         .map_err(PyErr::from)
 }
 
@@ -69,7 +147,7 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, Failure>) -> PyResult<T> {
 fn thread_pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
     match threads {
         None => Ok(None),
-        Some(0) => Err(PyValueError::new_err("threads = 0: give at least 1, or None for all cores")),
+        Some(0) => Err(InputError::new_err("threads = 0: give at least 1, or None for all cores")),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
@@ -126,7 +204,7 @@ fn value_text_in(v: &Bound<'_, PyAny>, nested: bool) -> PyResult<String> {
     if let Ok(d) = v.cast::<PyDict>() {
         let mut parts = Vec::new();
         for (k, x) in d.iter() {
-            let k: String = k.extract().map_err(|_| PyValueError::new_err("a table's keys must be strings"))?;
+            let k: String = k.extract().map_err(|_| InputError::new_err("a table's keys must be strings"))?;
             parts.push(format!("{} = {}", toml_string(&k), value_text_in(&x, true)?));
         }
         return Ok(format!("{{ {} }}", parts.join(", ")));
@@ -143,23 +221,70 @@ fn value_text_in(v: &Bound<'_, PyAny>, nested: bool) -> PyResult<String> {
         Ok(plain) if !plain.is(v) => return value_text_in(&plain, nested),
         _ => {}
     }
-    Err(PyValueError::new_err(format!(
+    Err(InputError::new_err(format!(
         "{} cannot be written as a scenario value: give a number, bool, str, list or dict",
         v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "this value".into())
     )))
 }
 
+/// The override `key = v`, the value converted from the Python object directly (as
+/// [`value_text`] writes it, without the text): a str is `--set`'s text (`"0.25pi"`,
+/// `"nominal"`, `"0.5"`), read as [`Override::parse`] reads it.
+fn value_override(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Override> {
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(Override::parse(key, s.to_cow()?.trim()));
+    }
+    Ok(Override::new(key, value_toml(v)?))
+}
+
+fn value_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(b) = v.cast::<PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(toml::Value::String(s.to_cow()?.into_owned()));
+    }
+    if v.is_instance_of::<PyInt>() {
+        // Beyond i64 TOML has no integer: the digits as text, as `--set` would read them.
+        return Ok(match v.extract::<i64>() {
+            Ok(i) => toml::Value::Integer(i),
+            Err(_) => toml::Value::String(v.str()?.to_cow()?.into_owned()),
+        });
+    }
+    if let Ok(f) = v.cast::<PyFloat>() {
+        return Ok(toml::Value::Float(f.value()));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            let k: String = k.extract().map_err(|_| InputError::new_err("a table's keys must be strings"))?;
+            t.insert(k, value_toml(&x)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v.try_iter()?.map(|x| value_toml(&x?)).collect::<PyResult<Vec<_>>>()?;
+        return Ok(toml::Value::Array(items));
+    }
+    match v.call_method0("tolist") {
+        Ok(plain) if !plain.is(v) => return value_toml(&plain),
+        _ => {}
+    }
+    // value_text refused it first, with the message.
+    Err(InputError::new_err(format!("{} cannot be written as a scenario value", v.repr().map(|r| r.to_string()).unwrap_or_default())))
+}
+
 /// A flat vector of floats; the library checks its length and finiteness.
 fn float_vector(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if v.is_instance_of::<PyString>() {
-        return Err(PyValueError::new_err(format!("{name} must be a sequence of numbers, not a str")));
+        return Err(InputError::new_err(format!("{name} must be a sequence of numbers, not a str")));
     }
     // A 1-D float64 numpy array: copy its buffer instead of iterating over numpy scalars.
     let copied = v.cast::<PyArray1<f64>>().ok().and_then(|a| a.try_readonly().ok()).and_then(|r| r.as_slice().ok().map(<[f64]>::to_vec));
     if let Some(values) = copied {
         return Ok(values);
     }
-    v.extract::<Vec<f64>>().map_err(|e| PyValueError::new_err(format!("{name} must be a flat (1-D) sequence of numbers: {e}")))
+    v.extract::<Vec<f64>>().map_err(|e| InputError::new_err(format!("{name} must be a flat (1-D) sequence of numbers: {e}")))
 }
 
 /// A JSON value as Python objects: null -> None, numbers -> int or float, arrays -> lists,
@@ -216,7 +341,7 @@ fn dynamics_args(
 fn compute_terms(model: &Model, a: &[Option<Vec<f64>>; 4]) -> PyResult<DynamicsTerms> {
     guarded(|| {
         DynamicsTerms::compute(model, a[0].as_deref().unwrap_or(&[]), a[1].as_deref(), a[2].as_deref(), a[3].as_deref())
-            .map_err(Failure::Input)
+            .map_err(Failure::from)
     })
 }
 
@@ -229,7 +354,7 @@ impl Robot {
     #[pyo3(signature = (path, sidecar=None))]
     fn from_file(path: PathBuf, sidecar: Option<PathBuf>) -> PyResult<Robot> {
         let model = guarded(|| {
-            brace::model::load_robot_with_sidecar(&path, sidecar.as_deref()).map_err(|e| Failure::Input(e.to_string()))
+            brace::model::load_robot_with_sidecar(&path, sidecar.as_deref()).map_err(Failure::from)
         })?;
         Ok(Robot { model: Arc::new(model), path: path.display().to_string() })
     }
@@ -318,12 +443,15 @@ fn _bench_dynamics(
 #[pyclass(module = "brace")]
 struct Scenario {
     path: PathBuf,
+    /// The overrides as text (the `overrides` property, and what sweeps and Ray workers are given).
     overrides: Vec<(String, String)>,
+    /// The same overrides as values, converted from the Python objects directly.
+    parsed: Vec<Override>,
     loaded: Arc<CoreScenario>,
 }
 
-fn load(path: &std::path::Path, overrides: &[(String, String)]) -> PyResult<CoreScenario> {
-    guarded(|| CoreScenario::load(path, overrides).map_err(|e| Failure::Input(e.to_string())))
+fn load(path: &std::path::Path, overrides: &[Override]) -> PyResult<CoreScenario> {
+    guarded(|| Ok(ScenarioDoc::read(path)?.scenario(overrides, None)?))
 }
 
 #[pymethods]
@@ -333,7 +461,7 @@ impl Scenario {
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Scenario> {
         let loaded = load(&path, &[])?;
-        Ok(Scenario { path, overrides: vec![], loaded: Arc::new(loaded) })
+        Ok(Scenario { path, overrides: vec![], parsed: vec![], loaded: Arc::new(loaded) })
     }
 
     /// Override a field by its dotted key, as `brace run --set KEY=VALUE` does (`brace.x`,
@@ -345,17 +473,21 @@ impl Scenario {
     fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let key = key.trim().to_string();
         let text = value_text(value)?;
+        let own = value_override(&key, value)?;
         let mut ov: Vec<(String, String)> = self.overrides.iter().filter(|(k, _)| *k != key).cloned().collect();
+        let mut parsed: Vec<Override> = self.parsed.iter().filter(|o| o.key != key).cloned().collect();
         ov.push((key, text));
-        let loaded = load(&self.path, &ov)?;
+        parsed.push(own);
+        let loaded = load(&self.path, &parsed)?;
         self.overrides = ov;
+        self.parsed = parsed;
         self.loaded = Arc::new(loaded);
         Ok(())
     }
 
     /// A copy with the same overrides (set on it does not change this one).
     fn copy(&self) -> Scenario {
-        Scenario { path: self.path.clone(), overrides: self.overrides.clone(), loaded: self.loaded.clone() }
+        Scenario { path: self.path.clone(), overrides: self.overrides.clone(), parsed: self.parsed.clone(), loaded: self.loaded.clone() }
     }
 
     /// The overrides in force, as (key, value text) pairs in the order applied.
@@ -395,7 +527,7 @@ impl Scenario {
         drop(slf);
         let (out, secs) = detached(py, move || {
             let t0 = Instant::now();
-            let out = brace::study::run(&s).map_err(|e| Failure::Numerical(format!("running {}: {e}", s.source)))?;
+            let out = brace::study::run(&s).map_err(|e| Failure::of(e.kind(), &e, format!("running {}: {e}", s.source)))?;
             Ok((out, t0.elapsed().as_secs_f64()))
         })?;
         RunResult::new(py, out, secs)
@@ -469,11 +601,11 @@ fn axis(key: &str, values: &Bound<'_, PyAny>) -> PyResult<Axis> {
         };
         let texts = items.iter().map(value_text).collect::<PyResult<Vec<_>>>()?;
         if let Some(t) = texts.iter().find(|t| t.contains(',')) {
-            return Err(PyValueError::new_err(format!("`{key}`: the value `{t}` holds a comma: a sweep value cannot (as with brace sweep --set)")));
+            return Err(InputError::new_err(format!("`{key}`: the value `{t}` holds a comma: a sweep value cannot (as with brace sweep --set)")));
         }
         texts.join(",")
     };
-    parse_axis(&format!("{key}={spec}")).map_err(PyValueError::new_err)
+    Ok(parse_axis(&format!("{key}={spec}")).map_err(Failure::from)?)
 }
 
 fn column<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyAny> {
@@ -513,11 +645,11 @@ fn sweep_columns<'py>(py: Python<'py>, axes: &[Axis], rows: &[Row]) -> PyResult<
 fn sweep<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, axes: &Bound<'py, PyDict>, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
     let mut list = Vec::new();
     for (k, v) in axes.iter() {
-        let key: String = k.extract().map_err(|_| PyValueError::new_err("axis keys must be dotted-key strings, like \"brace.x\""))?;
+        let key: String = k.extract().map_err(|_| InputError::new_err("axis keys must be dotted-key strings, like \"brace.x\""))?;
         list.push(axis(&key, &v)?);
     }
     if list.is_empty() {
-        return Err(PyValueError::new_err("nothing to sweep: give at least one {key: values}"));
+        return Err(InputError::new_err("nothing to sweep: give at least one {key: values}"));
     }
     let pool = thread_pool(threads)?;
     let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
@@ -525,8 +657,8 @@ fn sweep<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, axes: &Bound<'py,
     let pts = points(&list);
     let rows = detached(py, || {
         in_pool(&pool, || {
-            let scenarios = check_points(&path, &base, &pts).map_err(Failure::Input)?;
-            run_sweep(&scenarios, &pts, None, &|_| {}).map_err(Failure::Numerical)
+            let scenarios = check_points(&path, &base, &pts)?;
+            Ok(run_sweep(&scenarios, &pts, None, &|_| {})?)
         })
     })?;
     sweep_columns(py, &list, &rows)
@@ -555,28 +687,26 @@ fn optimize<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let vars = vars_of(vary)?;
-    let objective = Objective::parse(objective).map_err(PyValueError::new_err)?;
+    let objective = Objective::parse(objective).map_err(Failure::from)?;
     if pareto && vars.len() != 1 {
-        return Err(PyValueError::new_err("pareto maps the front over one vary variable"));
+        return Err(InputError::new_err("pareto maps the front over one vary variable"));
     }
     if !(tol.is_finite() && tol > 0.0) {
-        return Err(PyValueError::new_err(format!("tol = {tol} must be positive")));
+        return Err(InputError::new_err(format!("tol = {tol} must be positive")));
     }
     let pool = thread_pool(threads)?;
     let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
     drop(scenario);
-    let label = format!("scenario {}: ", path.display());
     let json = detached(py, || {
         in_pool(&pool, || {
-            check_box(&path, &base, &vars).map_err(Failure::Input)?;
-            let classify = |m: String| if m.contains(&label) { Failure::Input(m) } else { Failure::Numerical(m) };
-            let opt = optimize_scenario(&path, &base, &vars, &objective, grid, tol).map_err(classify)?;
+            check_box(&path, &base, &vars)?;
+            let opt = optimize_scenario(&path, &base, &vars, &objective, grid, tol)?;
             let mut json = optimum_json(&vars, &opt);
             if pareto {
                 let axis = pareto_axis(&vars[0], pareto_points);
                 let pts = points(std::slice::from_ref(&axis));
-                let scen = check_points(&path, &base, &pts).map_err(Failure::Input)?;
-                let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(Failure::Numerical)?;
+                let scen = check_points(&path, &base, &pts)?;
+                let rows = run_sweep(&scen, &pts, None, &|_| {})?;
                 Pareto::from_rows(&axis, &rows).add_to_json(&mut json);
             }
             Ok(json)
@@ -593,11 +723,7 @@ fn optimize<'py>(
 type AxesText = Vec<(String, Vec<String>)>;
 
 fn sweep_failure(e: SweepError) -> Failure {
-    match e {
-        SweepError::Run { .. } => Failure::Numerical(e.to_string()),
-        SweepError::Storage { .. } => Failure::Numerical(e.to_string()),
-        e => Failure::Input(e.to_string()),
-    }
+    Failure::from(e)
 }
 
 fn plan_of(path: PathBuf, overrides: Vec<(String, String)>, axes: &AxesText) -> Result<Plan, Failure> {
@@ -610,12 +736,12 @@ fn plan_of(path: PathBuf, overrides: Vec<(String, String)>, axes: &AxesText) -> 
 fn _sweep_axes(axes: &Bound<'_, PyDict>) -> PyResult<AxesText> {
     let mut list = Vec::new();
     for (k, v) in axes.iter() {
-        let key: String = k.extract().map_err(|_| PyValueError::new_err("axis keys must be dotted-key strings, like \"brace.x\""))?;
+        let key: String = k.extract().map_err(|_| InputError::new_err("axis keys must be dotted-key strings, like \"brace.x\""))?;
         let a = axis(&key, &v)?;
         list.push((a.key, a.values));
     }
     if list.is_empty() {
-        return Err(PyValueError::new_err("nothing to sweep: give at least one {key: values}"));
+        return Err(InputError::new_err("nothing to sweep: give at least one {key: values}"));
     }
     Ok(list)
 }
@@ -645,7 +771,7 @@ fn _sweep_batch(py: Python<'_>, path: PathBuf, overrides: Vec<(String, String)>,
     detached(py, move || {
         let plan = plan_of(path, overrides, &axes)?;
         if let Some(&k) = indices.iter().find(|&&k| k >= plan.total()) {
-            return Err(Failure::Input(format!("point {k} is beyond the sweep's {} points", plan.total())));
+            return Err(Failure::input(format!("point {k} is beyond the sweep's {} points", plan.total())));
         }
         let rows = if threads == 1 {
             let pid = std::process::id();
@@ -670,18 +796,18 @@ fn _sweep_resume(py: Python<'_>, dir: PathBuf, path: PathBuf, overrides: Vec<(St
         let plan = plan_of(path, overrides, &axes)?;
         let first = plan.load(0).map_err(sweep_failure)?;
         let spec = Spec::new(&plan, &first, Shard::WHOLE).map_err(sweep_failure)?;
-        std::fs::create_dir_all(&dir).map_err(|e| Failure::Input(format!("creating {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(&dir).map_err(|e| Failure { kind: ErrorKind::Io, variant: "Create".into(), message: format!("creating {}: {e}", dir.display()) })?;
         if dir.join("sweep-spec.json").exists() {
             let why = match Spec::read(&dir) {
                 Ok(old) => spec.difference(&old).or_else(|| old.shard.map(|s| format!("it holds shard {s}"))),
                 Err(e) => Some(e.to_string()),
             };
             if let Some(why) = why {
-                return Err(Failure::Input(format!("{} holds a different sweep ({why}); give another out or remove it", dir.display())));
+                return Err(Failure::input(format!("{} holds a different sweep ({why}); give another out or remove it", dir.display())));
             }
         }
-        let text = serde_json::to_string_pretty(&spec).map_err(|e| Failure::Numerical(e.to_string()))?;
-        brace::study::sweep::write_atomic(&dir.join("sweep-spec.json"), text.as_bytes()).map_err(Failure::Input)?;
+        let text = serde_json::to_string_pretty(&spec).map_err(|e| Failure::numerical(e.to_string()))?;
+        brace::study::sweep::write_atomic(&dir.join("sweep-spec.json"), text.as_bytes())?;
         let store = Store::open(&dir).map_err(sweep_failure)?;
         let mut done: Vec<Row> = done_rows(&plan, store.read().map_err(sweep_failure)?).into_values().collect();
         done.sort_by_key(|r| r.index);
@@ -692,16 +818,16 @@ fn _sweep_resume(py: Python<'_>, dir: PathBuf, path: PathBuf, overrides: Vec<(St
 fn decode_all(plan: &Plan, lines: &[String]) -> Result<Vec<Row>, Failure> {
     let mut rows: Vec<Option<Row>> = vec![None; plan.total()];
     for l in lines {
-        let r = decode_row(l).ok_or_else(|| Failure::Input(format!("not a sweep row: {l:.80}")))?;
+        let r = decode_row(l).ok_or_else(|| Failure::input(format!("not a sweep row: {l:.80}")))?;
         if r.index >= plan.total() || r.params != plan.params(r.index) {
-            return Err(Failure::Input(format!("row {} ({:?}) is not that point of this sweep", r.index, r.params)));
+            return Err(Failure::input(format!("row {} ({:?}) is not that point of this sweep", r.index, r.params)));
         }
         let k = r.index;
         rows[k] = Some(r);
     }
     let missing: Vec<usize> = (0..plan.total()).filter(|&k| rows[k].is_none()).collect();
     if !missing.is_empty() {
-        return Err(Failure::Input(format!("{} of {} points have no row (first: {:?})", missing.len(), plan.total(), &missing[..missing.len().min(10)])));
+        return Err(Failure::input(format!("{} of {} points have no row (first: {:?})", missing.len(), plan.total(), &missing[..missing.len().min(10)])));
     }
     Ok(rows.into_iter().flatten().collect())
 }
@@ -720,18 +846,18 @@ fn _sweep_table<'py>(py: Python<'py>, path: PathBuf, overrides: Vec<(String, Str
 fn vars_of(vary: &Bound<'_, PyDict>) -> PyResult<Vec<Var>> {
     let mut vars: Vec<Var> = Vec::new();
     for (k, v) in vary.iter() {
-        let key: String = k.extract().map_err(|_| PyValueError::new_err("vary's keys must be dotted-key strings, like \"brace.x\""))?;
+        let key: String = k.extract().map_err(|_| InputError::new_err("vary's keys must be dotted-key strings, like \"brace.x\""))?;
         let bounds: Vec<Bound<'_, PyAny>> = v
             .try_iter()
             .and_then(|it| it.collect::<PyResult<Vec<_>>>())
             .ok()
             .filter(|b| b.len() == 2 && !v.is_instance_of::<PyString>())
-            .ok_or_else(|| PyValueError::new_err(format!("vary[{key:?}] must be a pair (lo, hi)")))?;
+            .ok_or_else(|| InputError::new_err(format!("vary[{key:?}] must be a pair (lo, hi)")))?;
         let (lo, hi) = (value_text(&bounds[0])?, value_text(&bounds[1])?);
-        vars.push(parse_var(&format!("{key}={lo}..{hi}")).map_err(PyValueError::new_err)?);
+        vars.push(parse_var(&format!("{key}={lo}..{hi}")).map_err(Failure::from)?);
     }
     if vars.is_empty() {
-        return Err(PyValueError::new_err("nothing to vary: give at least one {key: (lo, hi)}"));
+        return Err(InputError::new_err("nothing to vary: give at least one {key: (lo, hi)}"));
     }
     Ok(vars)
 }
@@ -740,11 +866,11 @@ fn vars_of(vary: &Bound<'_, PyDict>) -> PyResult<Vec<Var>> {
 #[pyfunction]
 fn _optimize_grid(py: Python<'_>, scenario: PyRef<'_, Scenario>, vary: &Bound<'_, PyDict>, objective: &str, grid: usize) -> PyResult<AxesText> {
     let vars = vars_of(vary)?;
-    Objective::parse(objective).map_err(PyValueError::new_err)?;
+    Objective::parse(objective).map_err(Failure::from)?;
     let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
     drop(scenario);
     detached(py, move || {
-        check_box(&path, &base, &vars).map_err(Failure::Input)?;
+        check_box(&path, &base, &vars)?;
         Ok(grid_axes(&vars, grid).into_iter().map(|a| (a.key, a.values)).collect())
     })
 }
@@ -755,34 +881,39 @@ fn _optimize_grid(py: Python<'_>, scenario: PyRef<'_, Scenario>, vary: &Bound<'_
 #[pyo3(signature = (scenario, vary, lines, objective="efficiency", grid=11, tol=1e-4))]
 fn _optimize_finish<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, vary: &Bound<'py, PyDict>, lines: Vec<String>, objective: &str, grid: usize, tol: f64) -> PyResult<Bound<'py, PyAny>> {
     let vars = vars_of(vary)?;
-    let objective = Objective::parse(objective).map_err(PyValueError::new_err)?;
+    let objective = Objective::parse(objective).map_err(Failure::from)?;
     if !(tol.is_finite() && tol > 0.0) {
-        return Err(PyValueError::new_err(format!("tol = {tol} must be positive")));
+        return Err(InputError::new_err(format!("tol = {tol} must be positive")));
     }
     let (path, base) = (scenario.path.clone(), scenario.overrides.clone());
     drop(scenario);
-    let label = format!("scenario {}: ", path.display());
     let json = detached(py, move || {
         let axes: AxesText = grid_axes(&vars, grid).into_iter().map(|a| (a.key, a.values)).collect();
         let plan = plan_of(path.clone(), base.clone(), &axes)?;
         let rows = decode_all(&plan, &lines)?;
-        let costs = grid_costs(&vars, grid, &objective, &rows).map_err(Failure::Input)?;
-        let classify = |m: String| if m.contains(&label) { Failure::Input(m) } else { Failure::Numerical(m) };
-        let opt = optimize_scenario_with_grid(&path, &base, &vars, &objective, grid, tol, Some(costs)).map_err(classify)?;
+        let costs = grid_costs(&vars, grid, &objective, &rows)?;
+        let opt = optimize_scenario_with_grid(&path, &base, &vars, &objective, grid, tol, Some(costs))?;
         Ok(optimum_json(&vars, &opt))
     })?;
     json_to_py(py, &json)
 }
 
-/// A brace-report error by its type: files OSError, scenarios ValueError, runs RuntimeError.
+/// A brace-report error by its type: files FileError, scenarios InputError, runs
+/// SimulationError; a library error inside by its own kind.
 fn report_failure(e: brace_report::Error) -> Failure {
     use brace_report::Error as E;
     let text = e.to_string();
-    match e.root() {
-        E::Io { .. } => Failure::Io(text),
-        E::ScenarioDir(_) | E::Scenario(_) | E::PlotData(_) => Failure::Input(text),
-        _ => Failure::Numerical(text),
-    }
+    let root = e.root();
+    let kind = match root {
+        E::Io { .. } => ErrorKind::Io,
+        E::Scenario(s) => s.kind(),
+        E::Sim(s) => s.kind(),
+        E::Sweep(s) => s.kind(),
+        E::Optimize(o) => o.kind(),
+        E::ScenarioDir(_) | E::PlotData(_) => ErrorKind::Input,
+        _ => ErrorKind::Numerical,
+    };
+    Failure::of(kind, root, text)
 }
 
 /// The paper study, as `brace paper --out OUT_DIR`: every experiment (Secs 4.1-4.3), the
@@ -825,6 +956,9 @@ fn _brace(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ] {
         m.add_function(f)?;
     }
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("FileError", file_error(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -33,7 +33,13 @@ pub enum Error {
     /// A simulation failed.
     #[error(transparent)]
     Sim(#[from] brace::sim::SimError),
-    /// A call into the brace library that reports its errors as text failed (sweeps, the optimiser).
+    /// A sweep of the study failed.
+    #[error(transparent)]
+    Sweep(#[from] brace::study::sweep::SweepError),
+    /// An optimisation of the study failed.
+    #[error(transparent)]
+    Optimize(#[from] brace::study::optimize::OptimizeError),
+    /// A study file that is not a study, or a failure with its context given as text.
     #[error("{0}")]
     Library(String),
     /// The paper's scenario files were not found.
@@ -75,11 +81,6 @@ impl<T, E: Into<Error>> Context<T> for std::result::Result<T, E> {
     fn with_context<S: Into<String>>(self, f: impl FnOnce() -> S) -> Result<T> {
         self.map_err(|e| Error::Context { context: f().into(), source: Box::new(e.into()) })
     }
-}
-
-/// A library error given as text.
-pub(crate) fn lib(e: String) -> Error {
-    Error::Library(e)
 }
 
 /// An I/O error on `path`.

@@ -213,7 +213,7 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
             "objective": o.objective, "u": o.x[0], "v": o.x[1], "value": o.value, "evaluations": o.evaluations, "method": o.method,
             "electrical_energy": o.summary.energy.electrical_sum, "tracking_ex_max": o.summary.tracking.ex.max, "tracking_ey_max": o.summary.tracking.ey.max,
         }),
-        Some(Err(e)) => json!({"error": e}),
+        Some(Err(e)) => json!({"error": e.to_string()}),
     };
     let findings = json!({
         "study": study.display().to_string(),

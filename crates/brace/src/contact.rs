@@ -21,43 +21,69 @@ pub enum Surface {
     Cylinder { point: [f64; 3], axis: [f64; 3], radius: f64 },
 }
 
+/// A surface whose parameters describe no surface.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SurfaceError {
+    #[error("plane needs a finite `point` and a finite nonzero `normal`")]
+    Plane,
+    #[error("sphere needs a finite `center` and `radius` > 0")]
+    Sphere,
+    #[error("rectangle needs a finite `point`, `axis` and a finite nonzero `normal`")]
+    Rectangle,
+    #[error("rectangle `axis` must not be parallel to its `normal` (it gives the direction of half_size[0] in the plane)")]
+    RectangleAxis,
+    #[error("rectangle `half_size` = {0:?} must be two finite lengths > 0 (m)")]
+    RectangleHalfSize([f64; 2]),
+    #[error("cylinder needs a finite `point` and a finite nonzero `axis`")]
+    Cylinder,
+    #[error("cylinder `radius` = {0} must be finite and > 0 (m)")]
+    CylinderRadius(f64),
+}
+
+impl SurfaceError {
+    /// Always [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::Input
+    }
+}
+
 impl Surface {
     /// The paper's table, `y = height`, normal +y.
     pub fn table(height: f64) -> Surface {
         Surface::Plane { point: [0.0, height, 0.0], normal: [0.0, 1.0, 0.0] }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SurfaceError> {
         match *self {
             Surface::Plane { point, normal } => {
                 let n = Vec3::from(normal);
                 if !(point.iter().all(|x| x.is_finite()) && n.iter().all(|x| x.is_finite()) && n.norm() > 1e-12) {
-                    return Err("plane needs a finite `point` and a finite nonzero `normal`".into());
+                    return Err(SurfaceError::Plane);
                 }
             }
             Surface::Sphere { center, radius } => {
                 if !(center.iter().all(|x| x.is_finite()) && radius.is_finite() && radius > 0.0) {
-                    return Err("sphere needs a finite `center` and `radius` > 0".into());
+                    return Err(SurfaceError::Sphere);
                 }
             }
             Surface::Rectangle { point, normal, axis, half_size } => {
                 let (n, a) = (Vec3::from(normal), Vec3::from(axis));
                 if !(point.iter().chain(&normal).chain(&axis).all(|x| x.is_finite()) && n.norm() > 1e-12) {
-                    return Err("rectangle needs a finite `point`, `axis` and a finite nonzero `normal`".into());
+                    return Err(SurfaceError::Rectangle);
                 }
                 if (a - n.normalize() * n.normalize().dot(&a)).norm() <= 1e-9 * a.norm().max(1e-300) {
-                    return Err("rectangle `axis` must not be parallel to its `normal` (it gives the direction of half_size[0] in the plane)".into());
+                    return Err(SurfaceError::RectangleAxis);
                 }
                 if !half_size.iter().all(|h| h.is_finite() && *h > 0.0) {
-                    return Err(format!("rectangle `half_size` = {half_size:?} must be two finite lengths > 0 (m)"));
+                    return Err(SurfaceError::RectangleHalfSize(half_size));
                 }
             }
             Surface::Cylinder { point, axis, radius } => {
                 if !(point.iter().chain(&axis).all(|x| x.is_finite()) && Vec3::from(axis).norm() > 1e-12) {
-                    return Err("cylinder needs a finite `point` and a finite nonzero `axis`".into());
+                    return Err(SurfaceError::Cylinder);
                 }
                 if !(radius.is_finite() && radius > 0.0) {
-                    return Err(format!("cylinder `radius` = {radius} must be finite and > 0 (m)"));
+                    return Err(SurfaceError::CylinderRadius(radius));
                 }
             }
         }
@@ -362,9 +388,9 @@ mod tests {
         assert_eq!(p.edge_margin(&r), f64::INFINITY);
         assert!(s.validate().is_ok());
         let parallel = Surface::Rectangle { point: [0.0; 3], normal: [0.0, 1.0, 0.0], axis: [0.0, -3.0, 0.0], half_size: [1.0, 1.0] };
-        assert!(parallel.validate().unwrap_err().contains("parallel"));
+        assert!(parallel.validate().unwrap_err().to_string().contains("parallel"));
         let flat = Surface::Rectangle { point: [0.0; 3], normal: [0.0, 1.0, 0.0], axis: [1.0, 0.0, 0.0], half_size: [1.0, 0.0] };
-        assert!(flat.validate().unwrap_err().contains("half_size"));
+        assert!(flat.validate().unwrap_err().to_string().contains("half_size"));
         assert!(Surface::Cylinder { point: [0.0; 3], axis: [0.0; 3], radius: 1.0 }.validate().is_err());
     }
 

@@ -116,7 +116,7 @@ impl PdVoltage {
 
 impl PdVoltage {
     /// Eq (31) from the desired joints of this call.
-    fn voltages(&self, r: Result<(), String>, q: &DVector<f64>, qd: &DVector<f64>, u: &mut DVector<f64>) {
+    fn voltages(&self, r: Result<(), crate::ik::IkError>, q: &DVector<f64>, qd: &DVector<f64>, u: &mut DVector<f64>) {
         if r.is_err() {
             // Only a non-finite state gets here; the integrator reports it with the time.
             u.fill(f64::NAN);

@@ -21,6 +21,41 @@ use nalgebra::DVector;
 use std::f64::consts::PI;
 use std::ops::Range;
 
+/// A failed IK call: an argument that does not fit the robot, or a state or target that is not
+/// finite. The message names the solver (`ik:`, `dls:`) and the argument.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum IkError {
+    /// A body, point or joint range that is not one of the robot's, or a hand with no free joint.
+    #[error("{0}")]
+    Robot(String),
+    /// A solver setting out of range (damping, tolerance).
+    #[error("{0}")]
+    Options(String),
+    /// A vector or workspace of the wrong size.
+    #[error("{0}")]
+    Shape(String),
+    /// An argument given at construction that is not finite (`q0`, the hand point).
+    #[error("{0}")]
+    Value(String),
+    /// A state or target met while solving that is not finite.
+    #[error("{0}")]
+    NotFinite(String),
+    /// A redundant sub-chain lost its solver (a bug in brace).
+    #[error("ik: the redundant solver is missing")]
+    MissingSolver,
+}
+
+impl IkError {
+    /// [`crate::ErrorKind::Numerical`] for what arises while solving, else
+    /// [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            IkError::NotFinite(_) | IkError::MissingSolver => crate::ErrorKind::Numerical,
+            _ => crate::ErrorKind::Input,
+        }
+    }
+}
+
 /// Below this `|sin theta2|` the two-link Jacobian is treated as singular (the arm stretched or
 /// folded), and [`two_link_planar_rates`] returns the rate of the clamped solution.
 pub const SINGULAR_SIN: f64 = 1e-9;
@@ -345,29 +380,29 @@ impl SubChainIk {
         hand_body: usize,
         hand_point: Vec3,
         q0: &[f64],
-    ) -> Result<SubChainIk, String> {
+    ) -> Result<SubChainIk, IkError> {
         let n = model.nv();
         let k = braced_body + 1;
         if braced_body >= n {
-            return Err(format!("ik: braced body {braced_body} is not a body of the robot ({n} bodies)"));
+            return Err(IkError::Robot(format!("ik: braced body {braced_body} is not a body of the robot ({n} bodies)")));
         }
         if hand_body >= n {
-            return Err(format!("ik: hand body {hand_body} is not a body of the robot ({n} bodies)"));
+            return Err(IkError::Robot(format!("ik: hand body {hand_body} is not a body of the robot ({n} bodies)")));
         }
         if hand_body < k {
-            return Err(format!(
+            return Err(IkError::Robot(format!(
                 "ik: the hand (on body {hand_body}, {}) must lie beyond the braced body {braced_body} ({}): no joint is left to move it",
                 model.bodies[hand_body].name, model.bodies[braced_body].name
-            ));
+            )));
         }
         if !hand_point.iter().all(|x| x.is_finite()) {
-            return Err(format!("ik: hand point {hand_point:?} is not finite"));
+            return Err(IkError::Value(format!("ik: hand point {hand_point:?} is not finite")));
         }
         if q0.len() != n {
-            return Err(format!("ik: q0 has {} values but the robot has {n} joints", q0.len()));
+            return Err(IkError::Shape(format!("ik: q0 has {} values but the robot has {n} joints", q0.len())));
         }
         if let Some(i) = q0.iter().position(|x| !x.is_finite()) {
-            return Err(format!("ik: q0[{i}] = {} is not finite", q0[i]));
+            return Err(IkError::Value(format!("ik: q0[{i}] = {} is not finite", q0[i])));
         }
         let q0 = DVector::from_column_slice(q0);
         let solver = match planar_two_link(model, k, hand_body, &hand_point) {
@@ -400,9 +435,9 @@ impl SubChainIk {
 
     /// [`SubChainIk::new`] with the braced body and the hand given by the model's point names
     /// (the paper's arm: `"elbow"`, `"hand"`).
-    pub fn from_point_names(model: &Model, braced: &str, hand: &str, q0: &[f64]) -> Result<SubChainIk, String> {
-        let b = model.point(braced).ok_or_else(|| format!("ik: the robot has no point named `{braced}`"))?;
-        let h = model.point(hand).ok_or_else(|| format!("ik: the robot has no point named `{hand}`"))?;
+    pub fn from_point_names(model: &Model, braced: &str, hand: &str, q0: &[f64]) -> Result<SubChainIk, IkError> {
+        let b = model.point(braced).ok_or_else(|| IkError::Robot(format!("ik: the robot has no point named `{braced}`")))?;
+        let h = model.point(hand).ok_or_else(|| IkError::Robot(format!("ik: the robot has no point named `{hand}`")))?;
         SubChainIk::new(model, b.body, h.body, h.position, q0)
     }
 
@@ -422,12 +457,12 @@ impl SubChainIk {
     }
 
     /// Use the damped-least-squares solver with these settings, even for a planar 2R sub-chain.
-    pub fn with_dls(mut self, options: DlsOptions) -> Result<SubChainIk, String> {
+    pub fn with_dls(mut self, options: DlsOptions) -> Result<SubChainIk, IkError> {
         if !(options.lambda.is_finite() && options.lambda >= 0.0) {
-            return Err(format!("ik: dls lambda = {} must be finite and >= 0", options.lambda));
+            return Err(IkError::Options(format!("ik: dls lambda = {} must be finite and >= 0", options.lambda)));
         }
         if !(options.tol.is_finite() && options.tol > 0.0) {
-            return Err(format!("ik: dls tol = {} must be positive and finite", options.tol));
+            return Err(IkError::Options(format!("ik: dls tol = {} must be positive and finite", options.tol)));
         }
         self.solver = Solver::Dls(options);
         self.redundant = None;
@@ -435,7 +470,7 @@ impl SubChainIk {
     }
 
     /// Settings of the redundant solver (used for every sub-chain that is not a planar pair).
-    pub fn with_redundant(mut self, options: RedundantOptions) -> Result<SubChainIk, String> {
+    pub fn with_redundant(mut self, options: RedundantOptions) -> Result<SubChainIk, IkError> {
         options.validate()?;
         if let Some(r) = &mut self.redundant {
             r.opts = options;
@@ -502,18 +537,18 @@ impl SubChainIk {
         qd_braced: &[f64],
         target: &PathPoint,
         out: &mut DesiredJoints,
-    ) -> Result<(), String> {
+    ) -> Result<(), IkError> {
         let k = self.free.start;
         if q_braced.len() < k || qd_braced.len() < k {
-            return Err(format!(
+            return Err(IkError::Shape(format!(
                 "ik: q_braced has {} and qd_braced {} values: give at least the {k} braced joints",
                 q_braced.len(),
                 qd_braced.len()
-            ));
+            )));
         }
         for i in 0..k {
             if !(q_braced[i].is_finite() && qd_braced[i].is_finite()) {
-                return Err(format!("ik: q_braced[{i}] = {}, qd_braced[{i}] = {} must be finite", q_braced[i], qd_braced[i]));
+                return Err(IkError::NotFinite(format!("ik: q_braced[{i}] = {}, qd_braced[{i}] = {} must be finite", q_braced[i], qd_braced[i])));
             }
             self.q_buf[i] = q_braced[i];
             self.qd_buf[i] = qd_braced[i];
@@ -529,7 +564,7 @@ impl SubChainIk {
         data: &mut Data,
         target: &PathPoint,
         out: &mut DesiredJoints,
-    ) -> Result<(), String> {
+    ) -> Result<(), IkError> {
         if let (Solver::Planar { .. }, Some(base)) = (&self.solver, self.nominal_base) {
             self.check_output(model, target, out)?;
             self.solve_planar(&base, target, out);
@@ -552,7 +587,7 @@ impl SubChainIk {
     /// The planar solver's answer is [`reach`] from the base of the free pair, a constant once the
     /// first call has found it, so the joints are not solved for (a reach check over a path's
     /// samples costs the samples, not an IK each); the DLS solver solves.
-    pub fn reach_nominal(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(bool, f64), String> {
+    pub fn reach_nominal(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(bool, f64), IkError> {
         if let (Solver::Planar { l, .. }, Some(base)) = (&self.solver, self.nominal_base) {
             self.check_output(model, target, out)?;
             return Ok(reach(base.base, l[0], l[1], target.pos));
@@ -572,7 +607,7 @@ impl SubChainIk {
         kin: &Data,
         target: &PathPoint,
         out: &mut DesiredJoints,
-    ) -> Option<Result<(), String>> {
+    ) -> Option<Result<(), IkError>> {
         if !matches!(self.solver, Solver::Planar { .. }) {
             return None;
         }
@@ -581,7 +616,7 @@ impl SubChainIk {
         }
         let base = PlanarBase::from_kinematics(model, kin, self.free.start);
         if !(base.base.iter().chain(base.base_vel.iter()).all(|x| x.is_finite()) && base.alpha_dot.is_finite()) {
-            return Some(Err(format!("ik: the braced pose {:?} moving at {:?} is not finite", base.base, base.base_vel)));
+            return Some(Err(IkError::NotFinite(format!("ik: the braced pose {:?} moving at {:?} is not finite", base.base, base.base_vel))));
         }
         self.solve_planar(&base, target, out);
         Some(Ok(()))
@@ -590,7 +625,7 @@ impl SubChainIk {
     /// Set the free joints of `q(0)` so the hand starts at `target` with the braced joints at
     /// `q(0)`, on the current branch (Table 2 gives only `q1(0)`, `q2(0)`; paper-notes "Initial
     /// state"). Returns `(clamped, shortfall)`; the new pose is [`SubChainIk::q0`].
-    pub fn place_initial(&mut self, model: &Model, data: &mut Data, target: Vec3) -> Result<(bool, f64), String> {
+    pub fn place_initial(&mut self, model: &Model, data: &mut Data, target: Vec3) -> Result<(bool, f64), IkError> {
         let mut out = DesiredJoints::new(self.n);
         self.desired_nominal(model, data, &PathPoint::at_rest(target), &mut out)?;
         for j in self.free.clone() {
@@ -602,16 +637,16 @@ impl SubChainIk {
     }
 
     /// The sizes and the target are usable.
-    fn check_output(&self, model: &Model, target: &PathPoint, out: &DesiredJoints) -> Result<(), String> {
+    fn check_output(&self, model: &Model, target: &PathPoint, out: &DesiredJoints) -> Result<(), IkError> {
         let n = self.n;
         if model.nv() != n {
-            return Err(format!("ik: built for {n} joints but given a model of {}", model.nv()));
+            return Err(IkError::Shape(format!("ik: built for {n} joints but given a model of {}", model.nv())));
         }
         if out.q.len() != n || out.qd.len() != n {
-            return Err(format!("ik: the output has {} joints, the robot {n}: make it with DesiredJoints::new({n})", out.q.len()));
+            return Err(IkError::Shape(format!("ik: the output has {} joints, the robot {n}: make it with DesiredJoints::new({n})", out.q.len())));
         }
         if !(target.pos.iter().chain(target.vel.iter()).all(|x| x.is_finite())) {
-            return Err(format!("ik: target position {:?} or velocity {:?} is not finite", target.pos, target.vel));
+            return Err(IkError::NotFinite(format!("ik: target position {:?} or velocity {:?} is not finite", target.pos, target.vel)));
         }
         Ok(())
     }
@@ -644,11 +679,11 @@ impl SubChainIk {
     }
 
     /// Shared part: `q_buf[..k]`, `qd_buf[..k]` hold the braced state.
-    fn solve(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(), String> {
+    fn solve(&mut self, model: &Model, data: &mut Data, target: &PathPoint, out: &mut DesiredJoints) -> Result<(), IkError> {
         let n = self.n;
         self.check_output(model, target, out)?;
         if data.xup.len() != n {
-            return Err(format!("ik: built for {n} joints but given a workspace of {}", data.xup.len()));
+            return Err(IkError::Shape(format!("ik: built for {n} joints but given a workspace of {}", data.xup.len())));
         }
         let k = self.free.start;
         match self.solver {
@@ -707,7 +742,7 @@ impl SubChainIk {
                     self.q_buf[j] = if self.free.contains(&j) { self.warm[j] } else { self.q0[j] };
                     self.qd_buf[j] = 0.0;
                 }
-                let Some(r) = self.redundant.as_mut() else { return Err("ik: the redundant solver is missing".into()) };
+                let Some(r) = self.redundant.as_mut() else { return Err(IkError::MissingSolver) };
                 let sol = r.solve(model, data, &mut self.q_buf, &self.q0, &target.pos);
                 r.rate(data, &self.q_buf, &mut self.qd_buf, &target.vel);
                 for j in self.free.clone() {
@@ -769,25 +804,25 @@ fn check_dls_args(
     body: usize,
     point: &Vec3,
     lambda: f64,
-) -> Result<(), String> {
+) -> Result<(), IkError> {
     let n = model.nv();
     if q.len() != n || data.xup.len() != n {
-        return Err(format!("dls: q has {} values and the workspace {} joints; the robot has {n}", q.len(), data.xup.len()));
+        return Err(IkError::Shape(format!("dls: q has {} values and the workspace {} joints; the robot has {n}", q.len(), data.xup.len())));
     }
     if !(free.start < free.end && free.end <= n) {
-        return Err(format!("dls: free joints {free:?} must be a non-empty range within 0..{n}"));
+        return Err(IkError::Robot(format!("dls: free joints {free:?} must be a non-empty range within 0..{n}")));
     }
     if body >= n || body < free.start {
-        return Err(format!("dls: body {body} must be a body of the robot (0..{n}) moved by a free joint ({free:?})"));
+        return Err(IkError::Robot(format!("dls: body {body} must be a body of the robot (0..{n}) moved by a free joint ({free:?})")));
     }
     if !point.iter().all(|x| x.is_finite()) {
-        return Err(format!("dls: point {point:?} is not finite"));
+        return Err(IkError::Value(format!("dls: point {point:?} is not finite")));
     }
     if !(lambda.is_finite() && lambda >= 0.0) {
-        return Err(format!("dls: lambda = {lambda} must be finite and >= 0"));
+        return Err(IkError::Options(format!("dls: lambda = {lambda} must be finite and >= 0")));
     }
     if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-        return Err(format!("dls: q[{i}] = {} is not finite", q[i]));
+        return Err(IkError::NotFinite(format!("dls: q[{i}] = {} is not finite", q[i])));
     }
     Ok(())
 }
@@ -842,13 +877,13 @@ pub fn dls(
     lambda: f64,
     iters: usize,
     tol: f64,
-) -> Result<(bool, f64), String> {
+) -> Result<(bool, f64), IkError> {
     check_dls_args(model, data, q, &free, body, point, lambda)?;
     if !target.iter().all(|x| x.is_finite()) {
-        return Err(format!("dls: target {target:?} is not finite"));
+        return Err(IkError::NotFinite(format!("dls: target {target:?} is not finite")));
     }
     if !(tol.is_finite() && tol > 0.0) {
-        return Err(format!("dls: tol = {tol} must be positive and finite"));
+        return Err(IkError::Options(format!("dls: tol = {tol} must be positive and finite")));
     }
     forward_kinematics(model, data, q);
     let mut e = target - point_position(data, body, point);
@@ -902,13 +937,13 @@ pub fn dls_rate(
     point: &Vec3,
     v_target: &Vec3,
     lambda: f64,
-) -> Result<(), String> {
+) -> Result<(), IkError> {
     check_dls_args(model, data, q, &free, body, point, lambda)?;
     if qd.len() != model.nv() {
-        return Err(format!("dls: qd has {} values but the robot has {} joints", qd.len(), model.nv()));
+        return Err(IkError::Shape(format!("dls: qd has {} values but the robot has {} joints", qd.len(), model.nv())));
     }
     if !v_target.iter().all(|x| x.is_finite()) {
-        return Err(format!("dls: target velocity {v_target:?} is not finite"));
+        return Err(IkError::NotFinite(format!("dls: target velocity {v_target:?} is not finite")));
     }
     forward_kinematics(model, data, q);
     point_jacobian(model, data, body, point);
@@ -1170,12 +1205,12 @@ mod tests {
             assert!((hand - path.sample(t).pos).norm() < 1e-12, "t {t}: {hand:?}");
         }
         // Errors name what is wrong, without panicking.
-        let e = ik.desired(&model, &mut data, &[0.1], &[0.0], &path.sample(0.0), &mut out).unwrap_err();
-        assert!(e.contains("q_braced"), "{e}");
-        let e = ik.desired(&model, &mut data, &[f64::NAN, 0.0], &[0.0, 0.0], &path.sample(0.0), &mut out).unwrap_err();
-        assert!(e.contains("q_braced[0]"), "{e}");
-        let e = ik.desired(&model, &mut data, &PAPER_Q, &[0.0; 4], &path.sample(0.0), &mut DesiredJoints::new(3)).unwrap_err();
-        assert!(e.contains("DesiredJoints::new(4)"), "{e}");
+        let e = ik.desired(&model, &mut data, &[0.1], &[0.0], &path.sample(0.0), &mut out).unwrap_err().to_string();
+        assert!(e.to_string().contains("q_braced"), "{e}");
+        let e = ik.desired(&model, &mut data, &[f64::NAN, 0.0], &[0.0, 0.0], &path.sample(0.0), &mut out).unwrap_err().to_string();
+        assert!(e.to_string().contains("q_braced[0]"), "{e}");
+        let e = ik.desired(&model, &mut data, &PAPER_Q, &[0.0; 4], &path.sample(0.0), &mut DesiredJoints::new(3)).unwrap_err().to_string();
+        assert!(e.to_string().contains("DesiredJoints::new(4)"), "{e}");
     }
 
     #[test]
@@ -1233,7 +1268,7 @@ mod tests {
         let mut q = DVector::zeros(7);
         for (free, body, lambda, needle) in [(3..9, 6, 1e-3, "free"), (3..7, 9, 1e-3, "body"), (3..7, 6, -1.0, "lambda"), (5..5, 6, 0.1, "free")] {
             let e = dls(&model, &mut data, &mut q, free, body, &point, &Vec3::zeros(), lambda, 10, 1e-9).unwrap_err();
-            assert!(e.contains(needle), "{e}");
+            assert!(e.to_string().contains(needle), "{e}");
         }
     }
 
@@ -1260,9 +1295,9 @@ mod tests {
         let dv = (point_velocity(&data, 6, &point) - target.vel).norm();
         assert!(dv < 1e-6, "velocity error {dv}");
         // Construction errors name the problem.
-        assert!(SubChainIk::new(&model, 6, 6, point, &q0).unwrap_err().contains("beyond the braced body"));
-        assert!(SubChainIk::new(&model, 2, 6, point, &q0[..3]).unwrap_err().contains("q0"));
-        assert!(SubChainIk::from_point_names(&model, "elbow", "hand", &q0).unwrap_err().contains("elbow"));
+        assert!(SubChainIk::new(&model, 6, 6, point, &q0).unwrap_err().to_string().contains("beyond the braced body"));
+        assert!(SubChainIk::new(&model, 2, 6, point, &q0[..3]).unwrap_err().to_string().contains("q0"));
+        assert!(SubChainIk::from_point_names(&model, "elbow", "hand", &q0).unwrap_err().to_string().contains("elbow"));
     }
 
     #[test]

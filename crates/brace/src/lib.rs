@@ -18,6 +18,7 @@
 pub mod algorithms;
 pub mod contact;
 pub mod control;
+pub mod error;
 pub mod fields;
 pub mod ik;
 pub mod linalg;
@@ -31,4 +32,5 @@ pub mod terms;
 pub mod trajectory;
 pub mod units;
 
+pub use error::ErrorKind;
 pub use model::{Data, Model, ModelError};

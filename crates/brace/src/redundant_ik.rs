@@ -32,6 +32,7 @@
 //! tolerance. Allocates nothing after construction.
 
 use crate::algorithms::kinematics::{forward_kinematics, point_jacobian, point_position};
+use crate::ik::IkError;
 use crate::linalg::{lu_factor, lu_solve};
 use crate::model::{Data, JointKind, Model};
 use crate::spatial::{Mat3, Vec3};
@@ -62,14 +63,14 @@ impl Default for RedundantOptions {
 }
 
 impl RedundantOptions {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), IkError> {
         for (name, v) in [("damping", self.damping), ("sigma", self.sigma), ("limit_band", self.limit_band), ("limit_gain", self.limit_gain)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("ik: {name} = {v} must be finite and >= 0"));
+                return Err(IkError::Options(format!("ik: {name} = {v} must be finite and >= 0")));
             }
         }
         if !(self.tol.is_finite() && self.tol > 0.0) {
-            return Err(format!("ik: tol = {} must be positive and finite", self.tol));
+            return Err(IkError::Options(format!("ik: tol = {} must be positive and finite", self.tol)));
         }
         Ok(())
     }
@@ -132,10 +133,10 @@ struct Eval {
 impl RedundantIk {
     /// For the point `point` of `body`, moved by the joints `free` (a range ending at `body`).
     /// Posture weights are 1; limits are the model's URDF limits (none for a TOML robot).
-    pub fn new(model: &Model, free: Range<usize>, body: usize, point: Vec3, opts: RedundantOptions) -> Result<RedundantIk, String> {
+    pub fn new(model: &Model, free: Range<usize>, body: usize, point: Vec3, opts: RedundantOptions) -> Result<RedundantIk, IkError> {
         let n = model.nv();
         if !(free.start < free.end && free.end <= n && body < n && free.contains(&body)) {
-            return Err(format!("ik: free joints {free:?} must be a non-empty range within 0..{n} holding the hand's body {body}"));
+            return Err(IkError::Robot(format!("ik: free joints {free:?} must be a non-empty range within 0..{n} holding the hand's body {body}")));
         }
         opts.validate()?;
         let m = free.len();
@@ -646,8 +647,8 @@ mod tests {
         }
         assert!(in_band > 0, "no target pushed joint 5 into its barrier band");
         // Errors name the field.
-        assert!(RedundantIk::new(&model, 3..7, 2, POINT, RedundantOptions::default()).unwrap_err().contains("free joints"));
+        assert!(RedundantIk::new(&model, 3..7, 2, POINT, RedundantOptions::default()).unwrap_err().to_string().contains("free joints"));
         let bad = RedundantOptions { damping: -1.0, ..Default::default() };
-        assert!(RedundantIk::new(&model, 3..7, 6, POINT, bad).unwrap_err().contains("damping"));
+        assert!(RedundantIk::new(&model, 3..7, 6, POINT, bad).unwrap_err().to_string().contains("damping"));
     }
 }

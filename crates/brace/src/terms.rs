@@ -28,13 +28,49 @@ pub struct DynamicsTerms {
     pub qdd: Option<Vec<f64>>,
 }
 
+/// Why the terms at a state cannot be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TermsError {
+    /// A state vector of the wrong length.
+    #[error("{field} has {len} values but the robot has {n} joints: give {n} comma-separated numbers")]
+    Length { field: String, len: usize, n: usize },
+    /// A state vector with a value that is not finite.
+    #[error("{field}[{index}] = {value} is not finite")]
+    NotFinite { field: String, index: usize, value: f64 },
+    /// Contact dynamics asked of a robot with motors (they take joint torques).
+    #[error("contact: joint `{0}` has a motor; contact dynamics here take joint torques (a robot without motors)")]
+    Motor(String),
+    /// The held points' constraint rows are dependent.
+    #[error(
+        "contact: the points cannot all be held at this pose (their constraint rows are dependent: a point on a joint axis it cannot leave, or more held directions than the joints give)"
+    )]
+    Dependent,
+    /// The points can move in fewer directions than are held: the forces are not unique.
+    #[error("contact: the points can move in only {rows} independent directions of the {held} held; the contact forces are not unique")]
+    NotUnique { rows: usize, held: usize },
+    /// The constrained solve failed otherwise.
+    #[error("contact: {0}")]
+    Dynamics(#[source] crate::algorithms::DynamicsError),
+}
+
+impl TermsError {
+    /// [`crate::ErrorKind::Input`] for a bad vector, a robot with motors or points that cannot
+    /// be held; [`crate::ErrorKind::Numerical`] for a failed solve.
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            TermsError::Dynamics(_) => crate::ErrorKind::Numerical,
+            _ => crate::ErrorKind::Input,
+        }
+    }
+}
+
 /// Check a state vector: length and finiteness, with the field named.
-pub fn check_vector(field: &str, v: &[f64], n: usize) -> Result<DVector<f64>, String> {
+pub fn check_vector(field: &str, v: &[f64], n: usize) -> Result<DVector<f64>, TermsError> {
     if v.len() != n {
-        return Err(format!("{field} has {} values but the robot has {n} joints: give {n} comma-separated numbers", v.len()));
+        return Err(TermsError::Length { field: field.to_string(), len: v.len(), n });
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(format!("{field}[{i}] = {} is not finite", v[i]));
+        return Err(TermsError::NotFinite { field: field.to_string(), index: i, value: v[i] });
     }
     Ok(DVector::from_column_slice(v))
 }
@@ -47,7 +83,7 @@ impl DynamicsTerms {
         qd: Option<&[f64]>,
         qdd: Option<&[f64]>,
         tau: Option<&[f64]>,
-    ) -> Result<DynamicsTerms, String> {
+    ) -> Result<DynamicsTerms, TermsError> {
         let n = model.nv();
         let q = check_vector("q", q, n)?;
         let qd = match qd {
@@ -91,12 +127,12 @@ pub struct ContactDynamics {
 
 impl ContactDynamics {
     /// `points`: (body, point in body coordinates) of each sticking contact.
-    pub fn compute(model: &Model, q: &[f64], qd: Option<&[f64]>, tau: &[f64], points: &[(usize, crate::spatial::Vec3)]) -> Result<ContactDynamics, String> {
+    pub fn compute(model: &Model, q: &[f64], qd: Option<&[f64]>, tau: &[f64], points: &[(usize, crate::spatial::Vec3)]) -> Result<ContactDynamics, TermsError> {
         use crate::algorithms::{forward_kinematics, point_position, ConstrainedData, ConstrainedOptions};
         use crate::contact::{Contact, ContactLaw, Mode, Surface};
         let n = model.nv();
         if let Some(k) = model.motors.iter().position(|m| m.is_some()) {
-            return Err(format!("contact: joint `{}` has a motor; contact dynamics here take joint torques (a robot without motors)", model.joints[k].name));
+            return Err(TermsError::Motor(model.joints[k].name.clone()));
         }
         let q = check_vector("q", q, n)?;
         let qd = match qd {
@@ -127,17 +163,11 @@ impl ContactDynamics {
         let opts = ConstrainedOptions { baumgarte: 0.0, ..Default::default() };
         crate::algorithms::constrained_dynamics(model, &mut data, &mut cd, &contacts, &modes, &opts, &q, &qd, &DVector::zeros(n), &tau)
             .map_err(|e| match e {
-                crate::algorithms::DynamicsError::Singular { .. } => {
-                    "contact: the points cannot all be held at this pose (their constraint rows are dependent: a point on a joint axis it cannot leave, or more held directions than the joints give)".to_string()
-                }
-                e => format!("contact: {e}"),
+                crate::algorithms::DynamicsError::Singular { .. } => TermsError::Dependent,
+                e => TermsError::Dynamics(e),
             })?;
         if cd.active_rows() != 3 * contacts.len() {
-            return Err(format!(
-                "contact: the points can move in only {} independent directions of the {} held; the contact forces are not unique",
-                cd.active_rows(),
-                3 * contacts.len()
-            ));
+            return Err(TermsError::NotUnique { rows: cd.active_rows(), held: 3 * contacts.len() });
         }
         let forces = cd.contacts.iter().map(|st| {
             let f = st.normal * st.f_n + st.f_t;

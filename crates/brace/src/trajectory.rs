@@ -152,6 +152,31 @@ fn min_jerk(tau: f64) -> (f64, f64, f64) {
     (t3 * (10.0 - 15.0 * t + 6.0 * t2), 30.0 * t2 * (1.0 - 2.0 * t + t2), 60.0 * t * (1.0 - 3.0 * t + 2.0 * t2))
 }
 
+/// A path that cannot be followed: a parameter out of range, or a waypoints file that does not
+/// read. The messages name the field (`path.radius`) or the file and line.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PathError {
+    /// A parameter out of its range or not finite (the message starts with its key, `path.radius`).
+    #[error("{0}")]
+    Invalid(String),
+    /// The waypoints file cannot be read.
+    #[error("cannot read waypoints file {file}: {reason}")]
+    Read { file: String, reason: String },
+    /// A waypoints file that does not hold waypoints (the message names the file and line).
+    #[error("{0}")]
+    Csv(String),
+}
+
+impl PathError {
+    /// [`crate::ErrorKind::Io`] for a file that cannot be read, else [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            PathError::Read { .. } => crate::ErrorKind::Io,
+            _ => crate::ErrorKind::Input,
+        }
+    }
+}
+
 impl Path {
     /// The desired position, velocity and acceleration at time `t` (exact derivatives).
     ///
@@ -224,7 +249,11 @@ impl Path {
     }
 
     /// Check the parameters; the message names the field (`path.radius`, `path.times[3]`, ...).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PathError> {
+        self.check().map_err(PathError::Invalid)
+    }
+
+    fn check(&self) -> Result<(), String> {
         fn finite_vec(field: &str, v: &Vec3) -> Result<(), String> {
             if v.iter().all(|x| x.is_finite()) {
                 Ok(())
@@ -340,15 +369,18 @@ impl Path {
 
     /// Waypoints from a CSV file with the header `t,x,y` (then `z = 0`) or `t,x,y,z`, one waypoint
     /// a line. Blank lines and lines starting with `#` are skipped. Errors give the file and line.
-    pub fn waypoints_from_csv(file: &std::path::Path) -> Result<Path, String> {
+    pub fn waypoints_from_csv(file: &std::path::Path) -> Result<Path, PathError> {
         let label = file.display().to_string();
-        let text =
-            std::fs::read_to_string(file).map_err(|e| format!("cannot read waypoints file {label}: {e}"))?;
+        let text = std::fs::read_to_string(file).map_err(|e| PathError::Read { file: label.clone(), reason: e.to_string() })?;
         Path::waypoints_from_csv_str(&label, &text)
     }
 
     /// [`Path::waypoints_from_csv`] on text already read; `label` names it in errors.
-    pub fn waypoints_from_csv_str(label: &str, text: &str) -> Result<Path, String> {
+    pub fn waypoints_from_csv_str(label: &str, text: &str) -> Result<Path, PathError> {
+        Path::csv_rows(label, text).map_err(PathError::Csv)
+    }
+
+    fn csv_rows(label: &str, text: &str) -> Result<Path, String> {
         let mut columns = 0usize;
         let mut times = Vec::new();
         let mut points = Vec::new();
@@ -410,7 +442,7 @@ impl Path {
             return Err(format!("{label}: has {} waypoints: give at least 2", times.len()));
         }
         let path = Path::Waypoints { times, points };
-        path.validate().map_err(|e| format!("{label}: {e}"))?;
+        path.check().map_err(|e| format!("{label}: {e}"))?;
         Ok(path)
     }
 }
@@ -740,9 +772,9 @@ mod tests {
         assert_eq!((u, v, w), (Vec3::y(), Vec3::z(), Vec3::x()));
         // A start along the normal has no direction in the plane.
         let bad = Path::Circle { center: c, radius: 0.1, period: 1.0, phase: 0.0, normal: Some(n), start: Some(n * 2.0) };
-        assert!(bad.validate().unwrap_err().contains("path.start"));
+        assert!(bad.validate().unwrap_err().to_string().contains("path.start"));
         let bad = Path::FigureEight { center: c, width: 0.1, height: 0.1, period: 1.0, normal: Some(Vec3::zeros()), start: None };
-        assert!(bad.validate().unwrap_err().contains("path.normal"));
+        assert!(bad.validate().unwrap_err().to_string().contains("path.normal"));
     }
 
     #[test]
@@ -791,17 +823,17 @@ mod tests {
         if let Path::Strokes { strokes, .. } = &mut bad {
             strokes[1][1] = [f64::NAN, 0.0];
         }
-        assert!(bad.validate().unwrap_err().contains("path.strokes[1][1]"));
+        assert!(bad.validate().unwrap_err().to_string().contains("path.strokes[1][1]"));
         let mut bad = path.clone();
         if let Path::Strokes { speed, .. } = &mut bad {
             *speed = 0.0;
         }
-        assert!(bad.validate().unwrap_err().contains("path.speed"));
+        assert!(bad.validate().unwrap_err().to_string().contains("path.speed"));
         let mut bad = path.clone();
         if let Path::Strokes { strokes, .. } = &mut bad {
             strokes.clear();
         }
-        assert!(bad.validate().unwrap_err().contains("path.strokes"));
+        assert!(bad.validate().unwrap_err().to_string().contains("path.strokes"));
         // Read from a scenario table.
         #[derive(Deserialize)]
         struct Scenario {
@@ -885,7 +917,7 @@ mod tests {
         ];
         for (path, needle) in bad {
             let e = path.validate().unwrap_err();
-            assert!(e.contains(needle), "{e:?} should name {needle}");
+            assert!(e.to_string().contains(needle), "{e:?} should name {needle}");
             let _ = path.sample(0.3); // never panics
         }
         let unsorted = Path::Waypoints { times: vec![0.0, 9.0, 9.0, 9.0, 9.0], points: vec![Vec3::zeros(); 5] };
@@ -937,7 +969,7 @@ mod tests {
             ("[path]\ntype = \"circle\"\ncenter = [0.95, 0.5]\nradius = \"abc\"\nperiod = 5.0\n", "abc"),
         ] {
             let e = toml::from_str::<Scenario>(text).err().expect(text).to_string();
-            assert!(e.contains(needle), "{e}");
+            assert!(e.to_string().contains(needle), "{e}");
         }
     }
 
@@ -966,7 +998,7 @@ mod tests {
         ];
         for (text, at, what) in cases {
             let e = Path::waypoints_from_csv_str("w.csv", text).unwrap_err();
-            assert!(e.contains(at) && e.contains(what), "{text:?}: {e}");
+            assert!(e.to_string().contains(at) && e.to_string().contains(what), "{text:?}: {e}");
         }
         let dir = std::env::temp_dir().join(format!("brace-traj-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -974,7 +1006,7 @@ mod tests {
         std::fs::write(&file, "t,x,y\n0,1,0.5\n1,1.1,0.6\n").unwrap();
         assert!(Path::waypoints_from_csv(&file).is_ok());
         let e = Path::waypoints_from_csv(&dir.join("missing.csv")).unwrap_err();
-        assert!(e.contains("missing.csv"), "{e}");
+        assert!(e.to_string().contains("missing.csv"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

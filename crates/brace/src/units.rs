@@ -3,10 +3,39 @@
 
 use serde::Deserialize;
 
+/// A number or a vector of numbers that does not parse.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitsError {
+    #[error("`{0}` is not a number (write e.g. 0.5, -1e-3, 0.25pi, -pi/2)")]
+    NotANumber(String),
+    #[error("`{0}` is not finite")]
+    NotFinite(String),
+    #[error("is empty: give comma-separated numbers, e.g. 0.1,-0.2,0.25pi")]
+    EmptyVector,
+    /// Entry `entry` (1-based) of `count` is blank.
+    #[error("`{text}`: entry {entry} of {count} is empty (two commas in a row, or a comma at an end)")]
+    EmptyEntry { text: String, entry: usize, count: usize },
+    /// Entry `entry` (1-based) of `count` does not parse.
+    #[error("entry {entry} of {count}: {source}")]
+    Entry {
+        entry: usize,
+        count: usize,
+        #[source]
+        source: Box<UnitsError>,
+    },
+}
+
+impl UnitsError {
+    /// Always [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::Input
+    }
+}
+
 /// Parse one number, allowing a factor of pi: `x`, `pi`, `xpi`, `x*pi`, `pi/y`, `xpi/y`.
-pub fn parse_scalar(s: &str) -> Result<f64, String> {
+pub fn parse_scalar(s: &str) -> Result<f64, UnitsError> {
     let t = s.trim();
-    let bad = || format!("`{s}` is not a number (write e.g. 0.5, -1e-3, 0.25pi, -pi/2)");
+    let bad = || UnitsError::NotANumber(s.to_string());
     let (head, div) = match t.split_once('/') {
         Some((h, d)) => (h.trim(), Some(d.trim().parse::<f64>().map_err(|_| bad())?)),
         None => (t, None),
@@ -26,14 +55,14 @@ pub fn parse_scalar(s: &str) -> Result<f64, String> {
         Some(d) => value / d,
         None => value,
     };
-    if value.is_finite() { Ok(value) } else { Err(format!("`{s}` is not finite")) }
+    if value.is_finite() { Ok(value) } else { Err(UnitsError::NotFinite(s.to_string())) }
 }
 
 /// Parse a comma-separated vector of [`parse_scalar`] numbers. An empty entry (`0,,0`, a trailing
 /// comma) is refused, never skipped: skipping would silently shorten the vector.
-pub fn parse_vector(s: &str) -> Result<Vec<f64>, String> {
+pub fn parse_vector(s: &str) -> Result<Vec<f64>, UnitsError> {
     if s.trim().is_empty() {
-        return Err("is empty: give comma-separated numbers, e.g. 0.1,-0.2,0.25pi".into());
+        return Err(UnitsError::EmptyVector);
     }
     let entries: Vec<&str> = s.split(',').collect();
     let count = entries.len();
@@ -42,9 +71,9 @@ pub fn parse_vector(s: &str) -> Result<Vec<f64>, String> {
         .enumerate()
         .map(|(k, x)| {
             if x.trim().is_empty() {
-                Err(format!("`{s}`: entry {} of {count} is empty (two commas in a row, or a comma at an end)", k + 1))
+                Err(UnitsError::EmptyEntry { text: s.to_string(), entry: k + 1, count })
             } else {
-                parse_scalar(x).map_err(|e| if count > 1 { format!("entry {} of {count}: {e}", k + 1) } else { e })
+                parse_scalar(x).map_err(|e| if count > 1 { UnitsError::Entry { entry: k + 1, count, source: Box::new(e) } } else { e })
             }
         })
         .collect()
@@ -121,9 +150,9 @@ mod tests {
     fn empty_vector_entries_are_refused_not_skipped() {
         for bad in ["0,,0", "0,0,", ",0", "", " ", "0, ,1", ","] {
             let e = parse_vector(bad).unwrap_err();
-            assert!(e.contains("empty"), "{bad:?}: {e}");
+            assert!(e.to_string().contains("empty"), "{bad:?}: {e}");
         }
         assert_eq!(parse_vector("0, 1 ,2").unwrap(), vec![0.0, 1.0, 2.0]);
-        assert!(parse_vector("0,nan").unwrap_err().contains("entry 2 of 2"));
+        assert!(parse_vector("0,nan").unwrap_err().to_string().contains("entry 2 of 2"));
     }
 }

@@ -304,7 +304,7 @@ fn a_badly_placed_contact_point_is_refused_naming_the_field() {
         let text = format!("robot = \"{}\"\nduration = 0.1\n[brace]\nx = 0.5\n[contact]\npoint = \"link4\"\n[controller]\ntype = \"pd-voltage\"\nkp = 1.0\nkd = 1.0\nbraced_point = \"link4\"\nhand = \"link7\"\n[path]\ntype = \"line\"\nfrom = [0.6, 0.0, 0.3]\nto = [0.61, 0.0, 0.3]\nperiod = 2.0\n[integrator]\nmethod = \"rk4\"\nstep = 1e-3\n", robot.display());
         Scenario::from_text("t.toml", std::path::Path::new("."), &text, &[]).map(|_| ()).map_err(|e| e.to_string())
     });
-    assert!(e.unwrap_err().contains("for a spatial arm give initial.q"));
+    assert!(e.unwrap_err().to_string().contains("for a spatial arm give initial.q"));
 }
 
 /// The payload folded into link 7 gives the model of a URDF whose link 7 carries the combined

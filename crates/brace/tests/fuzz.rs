@@ -300,23 +300,23 @@ fn check_cli(s: &String) -> Result<(), String> {
             assert_eq!(v.len(), s.split(',').count(), "parse_vector({s:?}) = {v:?} lost entries");
             assert!(v.iter().all(|x| x.is_finite()));
         }
-        Err(e) => errors.push(e),
+        Err(e) => errors.push(e.to_string()),
     }
     match brace::units::parse_scalar(s) {
         Ok(x) => assert!(x.is_finite()),
-        Err(e) => errors.push(e),
+        Err(e) => errors.push(e.to_string()),
     }
     let spec = format!("brace.x={s}");
     match sweep::parse_axis(&spec) {
         Ok(a) => assert!(!a.values.is_empty()),
-        Err(e) => errors.push(e),
+        Err(e) => errors.push(e.to_string()),
     }
     match optimize::parse_var(&spec) {
         Ok(v) => assert!(v.lo.is_finite() && v.hi > v.lo),
-        Err(e) => errors.push(e),
+        Err(e) => errors.push(e.to_string()),
     }
     if let Err(e) = optimize::Objective::parse(s) {
-        errors.push(e);
+        errors.push(e.to_string());
     }
     if errors.iter().any(|e| e.trim().is_empty()) {
         return Err(String::new());
@@ -324,7 +324,7 @@ fn check_cli(s: &String) -> Result<(), String> {
     // "Accepted" counts the inputs read as a vector.
     match brace::units::parse_vector(s) {
         Ok(_) => Ok(()),
-        Err(e) => Err(e),
+        Err(e) => Err(e.to_string()),
     }
 }
 
@@ -343,14 +343,14 @@ fn regressions() {
         Err(e) => assert!(e.to_string().contains("metrics need two"), "{e}"),
         Ok(out) => assert!(out.recorder.len() >= 2, "a summary from {} rows", out.recorder.len()),
     }
-    assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().contains("empty"));
+    assert!(check_cli(&"0,,0,0,0".to_string()).unwrap_err().to_string().contains("empty"));
     assert!(brace::units::parse_vector("0,,0,0,0").is_err());
     // Multi-byte characters before a parse error: the line and column count characters.
     let e = brace::model::parse_robot_toml("x.toml", "name = \"é\u{1F600}\"\nmass = = 1").unwrap_err().to_string();
     assert!(e.contains("line 2"), "{e}");
     // A range of 10^11 points formed 10^11 strings before the bound.
     assert!(check_cli(&"0..1:99999999999".to_string()).is_err());
-    assert!(brace::study::sweep::parse_axis("brace.x=0..1:99999999999").unwrap_err().contains("exceed the bound"));
+    assert!(brace::study::sweep::parse_axis("brace.x=0..1:99999999999").unwrap_err().to_string().contains("exceed the bound"));
     let base = std::fs::read_to_string(repo().join("scenarios/paper/sec4.1-braced.toml")).unwrap();
     for (k, v) in [("duration", "1e-320"), ("output_rate", "1e308"), ("output_rate", "0.05"), ("name", "../../x"), ("path.radius", "abc"), ("path.period", "1e-300"), ("extra_contacts.5.mu", "1")] {
         assert!(check_scenario(&(base.clone(), vec![(k.into(), v.into())])).is_err(), "{k}={v}");

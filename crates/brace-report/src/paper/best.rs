@@ -5,7 +5,6 @@
 
 use super::doc::{Cell, Fmt, Section, Table};
 use crate::plot::{line_chart, Series, Style};
-use crate::error::lib;
 use crate::{Context, Result};
 use brace::study::optimize::{optimize_scenario, Objective, Pareto, Var};
 use super::jobs::paper_positions;
@@ -40,14 +39,13 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
     let mut per = vec![];
     for r in RADII {
         let file = scen_dir.join(format!("sec4.3-middle-r{r}.toml"));
-        let axis = parse_axis(SWEEP).map_err(lib)?;
+        let axis = parse_axis(SWEEP)?;
         let pts = points(std::slice::from_ref(&axis));
-        let scen = check_points(&file, &[], &pts).map_err(lib)?;
-        let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(lib)?;
+        let scen = check_points(&file, &[], &pts)?;
+        let rows = run_sweep(&scen, &pts, None, &|_| {})?;
         let sweep = Pareto::from_rows(&axis, &rows);
         let var = Var { key: "brace.x".into(), lo: X_RANGE.0, hi: X_RANGE.1 };
         let opt = optimize_scenario(&file, &[], &[var], &Objective::Efficiency, 11, 1e-4)
-            .map_err(lib)
             .with_context(|| format!("optimizing the bracing for r = {r}"))?;
         let five: Vec<(&'static str, f64, f64)> = paper_positions()
             .into_par_iter()

@@ -115,6 +115,13 @@ pub enum DynamicsError {
     MassNotPositive { row: usize },
 }
 
+impl DynamicsError {
+    /// Always [`crate::ErrorKind::Numerical`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::Numerical
+    }
+}
+
 /// Preallocated workspace of [`constrained_dynamics`].
 #[derive(Clone, Debug)]
 pub struct ConstrainedData {

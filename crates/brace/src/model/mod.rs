@@ -28,6 +28,16 @@ pub enum ModelError {
     Invalid { path: String, field: String, reason: String },
 }
 
+impl ModelError {
+    /// [`crate::ErrorKind::Io`] for a file that cannot be read, else [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            ModelError::Io { .. } => crate::ErrorKind::Io,
+            _ => crate::ErrorKind::Input,
+        }
+    }
+}
+
 /// How a pass over the bodies finds a body's parent. [`Chain`] knows it at compile time
 /// (`lambda(i) = i - 1`), so the same source compiled for a chain is the loop a chain alone
 /// needs, with no lookup or branch per body; [`Tree`] reads [`Model::parents`].

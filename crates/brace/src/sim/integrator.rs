@@ -42,19 +42,39 @@ fn is_default_max_steps(n: &u64) -> bool {
     *n == DEFAULT_MAX_STEPS
 }
 
+/// Integrator settings that cannot run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum IntegratorError {
+    #[error("integrator.step = {0} must be positive")]
+    Step(f64),
+    #[error("integrator.rtol = {rtol}, atol = {atol} must be positive")]
+    Tolerances { rtol: f64, atol: f64 },
+    #[error("integrator.max_step = {0} must be positive")]
+    MaxStep(f64),
+    #[error("integrator.max_steps = 0 must be at least 1")]
+    NoSteps,
+}
+
+impl IntegratorError {
+    /// Always [`crate::ErrorKind::Input`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        crate::ErrorKind::Input
+    }
+}
+
 impl Integrator {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), IntegratorError> {
         match *self {
             Integrator::Rk4 { step } if !(step.is_finite() && step > 0.0) => {
-                Err(format!("integrator.step = {step} must be positive"))
+                Err(IntegratorError::Step(step))
             }
             Integrator::DormandPrince { rtol, atol, max_step, max_steps } => {
                 if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
-                    Err(format!("integrator.rtol = {rtol}, atol = {atol} must be positive"))
+                    Err(IntegratorError::Tolerances { rtol, atol })
                 } else if !(max_step.is_finite() && max_step > 0.0) {
-                    Err(format!("integrator.max_step = {max_step} must be positive"))
+                    Err(IntegratorError::MaxStep(max_step))
                 } else if max_steps == 0 {
-                    Err("integrator.max_steps = 0 must be at least 1".to_string())
+                    Err(IntegratorError::NoSteps)
                 } else {
                     Ok(())
                 }

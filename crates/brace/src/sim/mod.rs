@@ -127,8 +127,21 @@ pub enum SimError {
     IkStop { t: f64, shortfall: f64, sigma_min: f64, q: Vec<f64> },
     #[error("invalid options: {0}")]
     Options(String),
+    #[error("invalid options: {0}")]
+    Integrator(#[from] crate::sim::integrator::IntegratorError),
     #[error("at t = {t:.6} s the state is not finite (q = {q:?})")]
     NotFinite { t: f64, q: Vec<f64> },
+}
+
+impl SimError {
+    /// [`crate::ErrorKind::Input`] for options that cannot run, else
+    /// [`crate::ErrorKind::Numerical`].
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            SimError::Options(_) | SimError::Integrator(_) => crate::ErrorKind::Input,
+            _ => crate::ErrorKind::Numerical,
+        }
+    }
 }
 
 /// A change of contact mode, located in time.
@@ -569,7 +582,7 @@ pub const MAX_RECORDED_VALUES: f64 = 134_217_728.0;
 
 /// Check the options of a run before any work and return the index of the last output row.
 fn check_options(opts: &SimOptions, columns: usize) -> Result<usize, SimError> {
-    opts.integrator.validate().map_err(SimError::Options)?;
+    opts.integrator.validate()?;
     let d = opts.duration;
     if !(d.is_finite() && d > 0.0) {
         return Err(SimError::Options(format!("duration = {d} must be a positive number of seconds")));

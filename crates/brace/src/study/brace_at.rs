@@ -17,19 +17,46 @@
 use crate::algorithms::{forward_kinematics, point_position};
 use crate::contact::Surface;
 use crate::model::{Data, Model};
+use crate::ik::IkError;
 use crate::redundant_ik::{RedundantIk, RedundantOptions};
 use crate::spatial::Vec3;
 use nalgebra::DVector;
+
+/// Why a place on a surface cannot take the braced point.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BraceAtError {
+    #[error("needs a flat surface (a plane or a rectangle) to give coordinates on")]
+    NotFlat,
+    #[error("must be two finite numbers (m)")]
+    NotFinite,
+    #[error(transparent)]
+    Ik(#[from] IkError),
+    /// No pose of the braced joints puts the point there: `why` says which obstacle.
+    #[error(
+        "the point {target:?} on the surface cannot take the braced point: {why} (the closest pose misses it by {miss:.4e} m); choose a place within reach or another brace.posture"
+    )]
+    Unreachable { target: [f64; 3], why: &'static str, miss: f64 },
+}
+
+impl BraceAtError {
+    /// [`crate::ErrorKind::Input`] (a place, a surface or a posture to change).
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            BraceAtError::Ik(e) => e.kind(),
+            _ => crate::ErrorKind::Input,
+        }
+    }
+}
 
 /// A solution whose braced point misses the place by more than this (m) is refused.
 pub const AT_TOL: f64 = 1e-10;
 
 /// The frame `(o, e_u, e_v, n)` of a flat surface, as the module documentation defines it.
-pub fn surface_frame(surface: &Surface) -> Result<(Vec3, Vec3, Vec3, Vec3), String> {
+pub fn surface_frame(surface: &Surface) -> Result<(Vec3, Vec3, Vec3, Vec3), BraceAtError> {
     match *surface {
         Surface::Plane { point, normal } => Ok(in_plane_axes(Vec3::from(point), Vec3::from(normal).normalize(), None)),
         Surface::Rectangle { point, normal, axis, .. } => Ok(in_plane_axes(Vec3::from(point), Vec3::from(normal).normalize(), Some(Vec3::from(axis)))),
-        _ => Err("needs a flat surface (a plane or a rectangle) to give coordinates on".into()),
+        _ => Err(BraceAtError::NotFlat),
     }
 }
 
@@ -45,22 +72,22 @@ fn in_plane_axes(o: Vec3, n: Vec3, axis: Option<Vec3>) -> (Vec3, Vec3, Vec3, Vec
 }
 
 /// The point `(u, v)` of the surface, in world coordinates.
-pub fn surface_point(surface: &Surface, uv: [f64; 2]) -> Result<Vec3, String> {
+pub fn surface_point(surface: &Surface, uv: [f64; 2]) -> Result<Vec3, BraceAtError> {
     let (o, eu, ev, _) = surface_frame(surface)?;
     Ok(o + eu * uv[0] + ev * uv[1])
 }
 
 /// The coordinates `(u, v)` of a world point's projection onto the surface.
-pub fn surface_coordinates(surface: &Surface, r: &Vec3) -> Result<[f64; 2], String> {
+pub fn surface_coordinates(surface: &Surface, r: &Vec3) -> Result<[f64; 2], BraceAtError> {
     let (o, eu, ev, _) = surface_frame(surface)?;
     Ok([eu.dot(&(r - o)), ev.dot(&(r - o))])
 }
 
 /// The braced joints `0..=body` of `posture` (full vector; the other entries are copied) moved so
 /// that `point` of `body` sits at `(u, v)` on `surface`. The message says why when no pose does.
-pub fn place_braced(model: &Model, data: &mut Data, body: usize, point: &Vec3, posture: &DVector<f64>, surface: &Surface, uv: [f64; 2]) -> Result<DVector<f64>, String> {
+pub fn place_braced(model: &Model, data: &mut Data, body: usize, point: &Vec3, posture: &DVector<f64>, surface: &Surface, uv: [f64; 2]) -> Result<DVector<f64>, BraceAtError> {
     if !(uv[0].is_finite() && uv[1].is_finite()) {
-        return Err("must be two finite numbers (m)".into());
+        return Err(BraceAtError::NotFinite);
     }
     let target = surface_point(surface, uv)?;
     let opts = RedundantOptions { damping: 0.0, ..RedundantOptions::default() };
@@ -77,10 +104,7 @@ pub fn place_braced(model: &Model, data: &mut Data, body: usize, point: &Vec3, p
         } else {
             "it is beyond the reach of the braced links from this posture"
         };
-        return Err(format!(
-            "the point {:?} on the surface cannot take the braced point: {why} (the closest pose misses it by {miss:.4e} m); choose a place within reach or another brace.posture",
-            [target.x, target.y, target.z]
-        ));
+        return Err(BraceAtError::Unreachable { target: [target.x, target.y, target.z], why, miss });
     }
     Ok(q)
 }

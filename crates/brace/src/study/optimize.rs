@@ -3,7 +3,7 @@
 //! inside the bracket; and the Pareto front between efficiency and tracking error.
 
 use super::run::{run, Summary};
-use super::scenario::Scenario;
+use super::scenario::{parse_overrides, Override, Robots, ScenarioDoc, ScenarioError};
 use super::sweep::{flat_metrics, Axis, Row};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::brent::BrentOpt;
@@ -12,6 +12,72 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 use std::sync::Mutex;
+
+/// A failed optimisation: a bad spec, a scenario that does not load at some parameters, a run that
+/// fails, or the solver.
+#[derive(Debug, thiserror::Error)]
+pub enum OptimizeError {
+    /// A bad objective, variable or range.
+    #[error("{0}")]
+    Spec(String),
+    /// No variable to vary.
+    #[error("nothing to vary")]
+    NothingToVary,
+    /// The scenario does not load at a corner (or the centre) of the box, before any simulation.
+    #[error("at the bound {at}: {source}")]
+    Bound {
+        at: String,
+        #[source]
+        source: ScenarioError,
+    },
+    /// The scenario does not load at an evaluated point.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A simulation failed.
+    #[error(transparent)]
+    Run(#[from] crate::sim::SimError),
+    /// Grid costs that do not fit the grid.
+    #[error("{got} grid costs for a grid of {total} points")]
+    GridCosts { got: usize, total: usize },
+    /// A grid point with no row among the sweep's rows.
+    #[error("no row for the grid point {0:?}")]
+    NoRow(Vec<String>),
+    /// The solver stopped on an error of an evaluation (`source`) or its own.
+    #[error("{method}: {source}")]
+    Solver {
+        method: &'static str,
+        #[source]
+        source: Box<OptimizeError>,
+    },
+    /// argmin's own failure.
+    #[error("{0}")]
+    Argmin(String),
+}
+
+impl OptimizeError {
+    /// [`crate::ErrorKind::Input`] for a bad spec and the kind of the cause otherwise (a
+    /// scenario that does not load is input; a run or the solver that fails is numerical).
+    pub fn kind(&self) -> crate::ErrorKind {
+        use crate::ErrorKind;
+        match self {
+            OptimizeError::Spec(_) | OptimizeError::NothingToVary | OptimizeError::GridCosts { .. } | OptimizeError::NoRow(_) => ErrorKind::Input,
+            OptimizeError::Bound { source, .. } | OptimizeError::Scenario(source) => source.kind(),
+            OptimizeError::Run(e) => e.kind(),
+            OptimizeError::Solver { source, .. } => source.kind(),
+            OptimizeError::Argmin(_) => ErrorKind::Numerical,
+        }
+    }
+
+    /// The error of a failed argmin run: the evaluation's own error when one stopped it.
+    fn of_solver(method: &'static str, e: ArgminError) -> OptimizeError {
+        let text = e.to_string();
+        let source = match e.downcast::<OptimizeError>() {
+            Ok(inner) if inner.to_string() == text => inner,
+            _ => OptimizeError::Argmin(text),
+        };
+        OptimizeError::Solver { method, source: Box::new(source) }
+    }
+}
 
 /// What to optimise. `value` is in the objective's own sign (an efficiency is positive);
 /// `cost` is what is minimised.
@@ -30,7 +96,11 @@ pub enum Objective {
 impl Objective {
     /// `efficiency`, `electrical_energy`, `rms_error`, or a weighted sum such as
     /// `0.5*rms_error+0.01*electrical_energy` (efficiency enters a sum as -eta).
-    pub fn parse(s: &str) -> Result<Objective, String> {
+    pub fn parse(s: &str) -> Result<Objective, OptimizeError> {
+        Objective::parse_text(s).map_err(OptimizeError::Spec)
+    }
+
+    fn parse_text(s: &str) -> Result<Objective, String> {
         let one = |t: &str| match t.trim() {
             "efficiency" => Ok(Objective::Efficiency),
             "electrical_energy" => Ok(Objective::ElectricalEnergy),
@@ -110,7 +180,11 @@ pub struct Var {
 }
 
 /// Parse `KEY=LO..HI`.
-pub fn parse_var(spec: &str) -> Result<Var, String> {
+pub fn parse_var(spec: &str) -> Result<Var, OptimizeError> {
+    var_of(spec).map_err(OptimizeError::Spec)
+}
+
+fn var_of(spec: &str) -> Result<Var, String> {
     let (key, range) = spec.split_once('=').ok_or_else(|| format!("`{spec}`: write KEY=LO..HI, e.g. brace.x=0.45..0.90"))?;
     let (lo, hi) = range.split_once("..").ok_or_else(|| format!("`{spec}`: `{range}` is not a range LO..HI"))?;
     let lo = crate::units::parse_scalar(lo).map_err(|e| format!("`{spec}`: {e}"))?;
@@ -143,7 +217,7 @@ pub struct Minimum {
     pub trace: Vec<Evaluation>,
 }
 
-type Objective1<'a> = dyn Fn(&[f64]) -> Result<f64, String> + Sync + 'a;
+type Objective1<'a> = dyn Fn(&[f64]) -> Result<f64, OptimizeError> + Sync + 'a;
 
 struct Problem<'a> {
     f: &'a Objective1<'a>,
@@ -153,13 +227,13 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     /// The cost, recorded in the trace.
-    fn eval(&self, x: &[f64]) -> Result<f64, String> {
+    fn eval(&self, x: &[f64]) -> Result<f64, OptimizeError> {
         let c = self.eval_untraced(x)?;
         self.trace.lock().unwrap().push(Evaluation { params: x.to_vec(), cost: c });
         Ok(c)
     }
 
-    fn eval_untraced(&self, x: &[f64]) -> Result<f64, String> {
+    fn eval_untraced(&self, x: &[f64]) -> Result<f64, OptimizeError> {
         // Outside the box: the cost at the nearest point of the box plus a steep penalty.
         let mut clamped = x.to_vec();
         let mut penalty = 0.0;
@@ -177,7 +251,7 @@ impl CostFunction for Problem<'_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, p: &f64) -> Result<f64, ArgminError> {
-        self.eval(&[*p]).map_err(ArgminError::msg)
+        self.eval(&[*p]).map_err(ArgminError::new)
     }
 }
 
@@ -187,14 +261,14 @@ impl CostFunction for ProblemN<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, p: &Vec<f64>) -> Result<f64, ArgminError> {
-        self.0.eval(p).map_err(ArgminError::msg)
+        self.0.eval(p).map_err(ArgminError::new)
     }
 }
 
 /// Minimise `f` over the box `bounds`: a parallel grid of `grid` points per variable (capped for
 /// several variables), then Brent (one variable, inside the bracket of the best grid point) or
 /// Nelder-Mead (started at the best grid point). `tol` is the tolerance on x relative to the box.
-pub fn minimize<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64) -> Result<Minimum, String> {
+pub fn minimize<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64) -> Result<Minimum, OptimizeError> {
     minimize_with_grid(f, bounds, grid, tol, None)
 }
 
@@ -226,10 +300,10 @@ pub fn grid_points(bounds: &[(f64, f64)], grid: usize) -> (Vec<Vec<f64>>, Vec<Ve
 
 /// [`minimize`] with the costs of its grid (in [`grid_points`] order, inside the box so without
 /// penalty) computed elsewhere, e.g. on a cluster; `None` evaluates them here in parallel.
-pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64, grid_costs: Option<Vec<f64>>) -> Result<Minimum, String> {
+pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid: usize, tol: f64, grid_costs: Option<Vec<f64>>) -> Result<Minimum, OptimizeError> {
     let d = bounds.len();
     if d == 0 {
-        return Err("nothing to vary".into());
+        return Err(OptimizeError::NothingToVary);
     }
     let trace = Mutex::new(Vec::new());
     let problem = Problem { f, bounds, trace: &trace };
@@ -239,7 +313,7 @@ pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid
     // The grid in parallel, traced in grid order so the trace does not depend on the threads.
     let costs: Vec<f64> = match grid_costs {
         Some(c) if c.len() == total => c,
-        Some(c) => return Err(format!("{} grid costs for a grid of {total} points", c.len())),
+        Some(c) => return Err(OptimizeError::GridCosts { got: c.len(), total }),
         None => points.par_iter().map(|p| problem.eval_untraced(p)).collect::<Result<_, _>>()?,
     };
     trace.lock().unwrap().extend(points.iter().zip(&costs).map(|(p, &c)| Evaluation { params: p.clone(), cost: c }));
@@ -252,7 +326,7 @@ pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid
         let res = Executor::new(Problem { f, bounds, trace: &trace }, solver)
             .configure(|s| s.max_iters(100))
             .run()
-            .map_err(|e| format!("Brent: {e}"))?;
+            .map_err(|e| OptimizeError::of_solver("Brent", e))?;
         let x = *res.state.get_best_param().unwrap_or(&points[best][0]);
         let c = res.state.get_best_cost();
         let (x, c) = if c <= costs[best] { (x, c) } else { (points[best][0], costs[best]) };
@@ -268,11 +342,11 @@ pub fn minimize_with_grid<'a>(f: &'a Objective1<'a>, bounds: &[(f64, f64)], grid
         p[a] = if p[a] + step <= bounds[a].1 { p[a] + step } else { p[a] - step };
         simplex.push(p);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(tol.max(1e-12)).map_err(|e| e.to_string())?;
+    let solver = NelderMead::new(simplex).with_sd_tolerance(tol.max(1e-12)).map_err(|e| OptimizeError::Argmin(e.to_string()))?;
     let res = Executor::new(ProblemN(Problem { f, bounds, trace: &trace }), solver)
         .configure(|s| s.max_iters(400))
         .run()
-        .map_err(|e| format!("Nelder-Mead: {e}"))?;
+            .map_err(|e| OptimizeError::of_solver("Nelder-Mead", e))?;
     let x = res.state.get_best_param().cloned().unwrap_or(start.clone());
     let c = res.state.get_best_cost();
     let (x, c) = if c <= costs[best] { (x, c) } else { (start, costs[best]) };
@@ -296,26 +370,53 @@ pub struct ScenarioOptimum {
     pub summary: Summary,
 }
 
-fn overrides_for(base: &[(String, String)], vars: &[Var], x: &[f64]) -> Vec<(String, String)> {
-    let mut ov = base.to_vec();
-    ov.extend(vars.iter().zip(x).map(|(v, x)| (v.key.clone(), format!("{x:?}"))));
-    ov
+/// The scenario parsed once with its fixed overrides, and the robot files read once: each
+/// evaluation sets the variables' values as numbers in a copy of the document and resolves it.
+struct Evaluator<'a> {
+    doc: ScenarioDoc,
+    base: Vec<Override>,
+    vars: &'a [Var],
+    robots: Robots,
 }
 
-/// Check, before any simulation, that the scenario loads at the corners of the box (and at
-/// its centre): unknown keys, wrong types and bounds the pose cannot reach are reported here.
-pub fn check_box(scenario: &Path, base: &[(String, String)], vars: &[Var]) -> Result<(), String> {
-    let d = vars.len();
+impl<'a> Evaluator<'a> {
+    fn new(scenario: &Path, base: &[(String, String)], vars: &'a [Var]) -> Result<Evaluator<'a>, ScenarioError> {
+        Ok(Evaluator { doc: ScenarioDoc::read(scenario)?, base: parse_overrides(base), vars, robots: Robots::default() })
+    }
+
+    /// The scenario at `x`.
+    fn load(&self, x: &[f64]) -> Result<super::Scenario, ScenarioError> {
+        let own: Vec<Override> = self.vars.iter().zip(x).map(|(v, &x)| Override::float(v.key.as_str(), x)).collect();
+        self.doc.scenario(self.base.iter().chain(&own), Some(&self.robots))
+    }
+
+    /// [`check_box`] on the parsed scenario.
+    fn check_box(&self) -> Result<(), OptimizeError> {
+        let vars = self.vars;
+        let d = vars.len();
     let mut probes: Vec<Vec<f64>> = (0..(1usize << d))
         .map(|mask| vars.iter().enumerate().map(|(a, v)| if mask >> a & 1 == 1 { v.hi } else { v.lo }).collect())
         .collect();
     probes.push(vars.iter().map(|v| 0.5 * (v.lo + v.hi)).collect());
     probes.par_iter().try_for_each(|x| {
-        Scenario::load(scenario, &overrides_for(base, vars, x)).map(|_| ()).map_err(|e| {
+        self.load(x).map(|_| ()).map_err(|source| {
             let at: Vec<String> = vars.iter().zip(x).map(|(v, x)| format!("{}={x}", v.key)).collect();
-            format!("at the bound {}: {e}", at.join(" "))
+            OptimizeError::Bound { at: at.join(" "), source }
         })
     })
+    }
+}
+
+/// Check, before any simulation, that the scenario loads at the corners of the box (and at
+/// its centre): unknown keys, wrong types and bounds the pose cannot reach are reported here.
+pub fn check_box(scenario: &Path, base: &[(String, String)], vars: &[Var]) -> Result<(), OptimizeError> {
+    Evaluator::new(scenario, base, vars).map_err(|source| bound_error(vars, source))?.check_box()
+}
+
+/// A scenario that cannot be read is refused at the first corner of the box, as a load there.
+fn bound_error(vars: &[Var], source: ScenarioError) -> OptimizeError {
+    let at: Vec<String> = vars.iter().map(|v| format!("{}={}", v.key, v.lo)).collect();
+    OptimizeError::Bound { at: at.join(" "), source }
 }
 
 /// The `(lo, hi)` box of the variables.
@@ -331,7 +432,7 @@ pub fn optimize_scenario(
     objective: &Objective,
     grid: usize,
     tol: f64,
-) -> Result<ScenarioOptimum, String> {
+) -> Result<ScenarioOptimum, OptimizeError> {
     optimize_scenario_with_grid(scenario, base, vars, objective, grid, tol, None)
 }
 
@@ -343,14 +444,14 @@ pub fn grid_axes(vars: &[Var], grid: usize) -> Vec<Axis> {
 }
 
 /// The costs of the grid of [`grid_points`] from the rows of a sweep of [`grid_axes`] (any order).
-pub fn grid_costs(vars: &[Var], grid: usize, objective: &Objective, rows: &[Row]) -> Result<Vec<f64>, String> {
+pub fn grid_costs(vars: &[Var], grid: usize, objective: &Objective, rows: &[Row]) -> Result<Vec<f64>, OptimizeError> {
     let (_, points) = grid_points(&var_bounds(vars), grid);
     let by_params: std::collections::HashMap<Vec<String>, &Row> = rows.iter().map(|r| (r.params.iter().map(|p| p.1.clone()).collect(), r)).collect();
     points
         .iter()
         .map(|p| {
             let key: Vec<String> = p.iter().map(|x| format!("{x:?}")).collect();
-            let r = by_params.get(&key).ok_or_else(|| format!("no row for the grid point {key:?}"))?;
+            let r = by_params.get(&key).ok_or_else(|| OptimizeError::NoRow(key.clone()))?;
             Ok(objective.cost_of_row(r))
         })
         .collect()
@@ -365,16 +466,15 @@ pub fn optimize_scenario_with_grid(
     grid: usize,
     tol: f64,
     costs: Option<Vec<f64>>,
-) -> Result<ScenarioOptimum, String> {
-    check_box(scenario, base, vars)?;
-    let f = |x: &[f64]| -> Result<f64, String> {
-        let s = Scenario::load(scenario, &overrides_for(base, vars, x)).map_err(|e| e.to_string())?;
-        let out = run(&s).map_err(|e| e.to_string())?;
+) -> Result<ScenarioOptimum, OptimizeError> {
+    let eval = Evaluator::new(scenario, base, vars).map_err(|source| bound_error(vars, source))?;
+    eval.check_box()?;
+    let f = |x: &[f64]| -> Result<f64, OptimizeError> {
+        let out = run(&eval.load(x)?)?;
         Ok(objective.cost(&out.summary))
     };
     let m = minimize_with_grid(&f, &var_bounds(vars), grid, tol, costs)?;
-    let s = Scenario::load(scenario, &overrides_for(base, vars, &m.x)).map_err(|e| e.to_string())?;
-    let summary = run(&s).map_err(|e| e.to_string())?.summary;
+    let summary = run(&eval.load(&m.x)?)?.summary;
     let sign = if objective.maximises() { -1.0 } else { 1.0 };
     Ok(ScenarioOptimum {
         objective: objective.name(),

@@ -14,12 +14,179 @@ use crate::units::Num;
 use serde::{Deserialize, Serialize};
 use std::path::{Path as FsPath, PathBuf};
 
-/// A bad scenario: the file, the field and what to do.
+/// A bad scenario: the file, and what is wrong with it ([`ScenarioProblem`], naming the field and
+/// what to do).
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("scenario {path}: {message}")]
+#[error("scenario {path}: {problem}")]
 pub struct ScenarioError {
     pub path: String,
-    pub message: String,
+    #[source]
+    pub problem: ScenarioProblem,
+}
+
+impl ScenarioError {
+    pub fn new(path: impl Into<String>, problem: ScenarioProblem) -> ScenarioError {
+        ScenarioError { path: path.into(), problem }
+    }
+
+    /// The kind of its problem ([`ScenarioProblem::kind`]).
+    pub fn kind(&self) -> crate::ErrorKind {
+        self.problem.kind()
+    }
+}
+
+/// What is wrong with a scenario. The messages name the field by its dotted key and the fix.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum ScenarioProblem {
+    /// The scenario file cannot be read.
+    #[error("cannot read: {0}")]
+    Read(String),
+    /// The text is not TOML (the message gives the line and column).
+    #[error("not valid TOML: {0}")]
+    Toml(String),
+    /// An override's key that does not name a place in the file (`--set KEY=VALUE`).
+    #[error("{0}")]
+    Key(String),
+    /// An unknown field, a value of the wrong type, or a value out of its range.
+    #[error("{0}")]
+    Value(String),
+    /// The robot file does not load.
+    #[error("robot: {0}")]
+    Robot(#[source] crate::model::ModelError),
+    /// The initial pose or the path does not fit the robot (out of reach, off the surface).
+    #[error("{0}")]
+    Pose(String),
+    /// The IK of the free joints cannot be built.
+    #[error(transparent)]
+    Ik(#[from] crate::ik::IkError),
+    /// A path parameter out of range.
+    #[error(transparent)]
+    Path(#[from] crate::trajectory::PathError),
+    /// A path's waypoints file (`path.csv`) that does not read.
+    #[error("path.csv: {0}")]
+    Waypoints(#[source] crate::trajectory::PathError),
+    /// A contact's surface that describes no surface.
+    #[error("{field}.surface: {source}")]
+    Surface { field: String, source: crate::contact::SurfaceError },
+    /// Integrator settings that cannot run.
+    #[error(transparent)]
+    Integrator(#[from] crate::sim::integrator::IntegratorError),
+    /// `brace.at`: no braced pose puts the point there (`field` is `brace.at = [u, v]`).
+    #[error("{field}: {source}")]
+    BraceAt { field: String, source: super::brace_at::BraceAtError },
+}
+
+impl ScenarioProblem {
+    /// [`crate::ErrorKind::Io`] for a file that cannot be read, else the kind of the cause
+    /// ([`crate::ErrorKind::Input`] for everything the scenario itself says).
+    pub fn kind(&self) -> crate::ErrorKind {
+        use crate::ErrorKind;
+        match self {
+            ScenarioProblem::Read(_) => ErrorKind::Io,
+            ScenarioProblem::Robot(e) => e.kind(),
+            ScenarioProblem::Ik(e) => e.kind(),
+            ScenarioProblem::Path(e) | ScenarioProblem::Waypoints(e) => e.kind(),
+            ScenarioProblem::BraceAt { source, .. } => source.kind(),
+            _ => ErrorKind::Input,
+        }
+    }
+}
+
+/// One override of a scenario field: a dotted key (`brace.x`, `path.radius`,
+/// `extra_contacts.0.mu`) and its value, parsed once however many scenarios it is applied to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    pub key: String,
+    pub value: toml::Value,
+}
+
+impl Override {
+    pub fn new(key: impl Into<String>, value: toml::Value) -> Override {
+        Override { key: key.into(), value }
+    }
+
+    /// A value as `--set KEY=VALUE` writes it: read as TOML (number, boolean, array, inline table,
+    /// quoted string) or else taken as a string (`0.25pi`, `nominal`).
+    pub fn parse(key: impl Into<String>, text: &str) -> Override {
+        let value = match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+            Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(text.into())),
+            Err(_) => toml::Value::String(text.to_string()),
+        };
+        Override { key: key.into(), value }
+    }
+
+    /// A number (the optimiser's variables).
+    pub fn float(key: impl Into<String>, x: f64) -> Override {
+        Override { key: key.into(), value: toml::Value::Float(x) }
+    }
+
+    /// Set the key in a TOML document to the value.
+    pub fn apply(&self, doc: &mut toml::Value) -> Result<(), ScenarioProblem> {
+        set_value(doc, &self.key, self.value.clone())
+    }
+}
+
+/// [`Override::parse`] of each `(key, value text)`.
+pub fn parse_overrides(pairs: &[(String, String)]) -> Vec<Override> {
+    pairs.iter().map(|(k, v)| Override::parse(k.as_str(), v)).collect()
+}
+
+/// A scenario file parsed once: its TOML document, the label that names it in errors and the
+/// folder its relative paths start from. [`ScenarioDoc::scenario`] applies overrides to a copy of
+/// the document and resolves it, with no text read or parsed: the points of a sweep and the
+/// evaluations of an optimiser are made from one reading of the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioDoc {
+    pub label: String,
+    pub dir: PathBuf,
+    doc: toml::Value,
+}
+
+impl ScenarioDoc {
+    /// Read and parse a scenario file.
+    pub fn read(path: &FsPath) -> Result<ScenarioDoc, ScenarioError> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::new(&label, ScenarioProblem::Read(e.to_string())))?;
+        ScenarioDoc::parse(&label, path.parent().unwrap_or(FsPath::new(".")), &text)
+    }
+
+    /// Parse the text of a scenario file; `label` names it in errors and relative paths are taken
+    /// from `dir`.
+    pub fn parse(label: &str, dir: &FsPath, text: &str) -> Result<ScenarioDoc, ScenarioError> {
+        let doc = toml::from_str::<toml::Table>(text)
+            .map(toml::Value::Table)
+            .map_err(|e| ScenarioError::new(label, ScenarioProblem::Toml(crate::fields::located(text, &e))))?;
+        Ok(ScenarioDoc { label: label.to_string(), dir: dir.to_path_buf(), doc })
+    }
+
+    /// The document with `overrides` applied in order (a later one wins) and the waypoints of a
+    /// `path.csv` inlined.
+    pub fn value<'a>(&self, overrides: impl IntoIterator<Item = &'a Override>) -> Result<toml::Value, ScenarioError> {
+        let err = |p| ScenarioError::new(&self.label, p);
+        let mut value = self.doc.clone();
+        for o in overrides {
+            o.apply(&mut value).map_err(err)?;
+        }
+        inline_waypoints_csv(&mut value, &self.dir).map_err(err)?;
+        Ok(value)
+    }
+
+    /// The file with `overrides` applied, as written (not yet checked).
+    pub fn file<'a>(&self, overrides: impl IntoIterator<Item = &'a Override>) -> Result<ScenarioFile, ScenarioError> {
+        let overrides: Vec<&Override> = overrides.into_iter().collect();
+        // The document moves into the file; only a failure builds it again, to explain itself.
+        self.value(overrides.iter().copied())?.try_into().map_err(|e: toml::de::Error| match self.value(overrides.iter().copied()) {
+            Ok(value) => ScenarioError::new(&self.label, ScenarioProblem::Value(crate::fields::explain(&value, &e, parse_file))),
+            Err(e) => e,
+        })
+    }
+
+    /// The scenario with `overrides` applied, checked and resolved; the robot from `robots` when
+    /// given (read once for many scenarios).
+    pub fn scenario<'a>(&self, overrides: impl IntoIterator<Item = &'a Override>, robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
+        let file = self.file(overrides)?;
+        Scenario::resolve_with(&self.label, &self.dir, file, robots)
+    }
 }
 
 /// The scenario file as written.
@@ -308,11 +475,7 @@ pub struct Scenario {
 impl Scenario {
     /// Read a scenario file, apply `overrides` (dotted key, value text), check and resolve it.
     pub fn load(path: &FsPath, overrides: &[(String, String)]) -> Result<Scenario, ScenarioError> {
-        let label = path.display().to_string();
-        let err = |m: String| ScenarioError { path: label.clone(), message: m };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let dir = path.parent().unwrap_or(FsPath::new("."));
-        Scenario::from_text(&label, dir, &text, overrides)
+        ScenarioDoc::read(path)?.scenario(&parse_overrides(overrides), None)
     }
 
     /// [`Scenario::load`] on the text of a scenario file; `label` names it in errors and relative
@@ -323,16 +486,7 @@ impl Scenario {
 
     /// [`Scenario::from_text`] taking the robot from `robots` (read once for many scenarios).
     pub fn from_text_with(label: &str, dir: &FsPath, text: &str, overrides: &[(String, String)], robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
-        let err = |m: String| ScenarioError { path: label.to_string(), message: m };
-        let mut value: toml::Value = toml::from_str::<toml::Table>(text)
-            .map(toml::Value::Table)
-            .map_err(|e| err(format!("not valid TOML: {}", crate::fields::located(text, &e))))?;
-        for (key, v) in overrides {
-            set_key(&mut value, key, v).map_err(err)?;
-        }
-        inline_waypoints_csv(&mut value, dir).map_err(err)?;
-        let file: ScenarioFile = value.clone().try_into().map_err(|e: toml::de::Error| err(crate::fields::explain(&value, &e, parse_file)))?;
-        Scenario::resolve_with(label, dir, file, robots)
+        ScenarioDoc::parse(label, dir, text)?.scenario(&parse_overrides(overrides), robots)
     }
 
     /// Check and resolve a parsed file; relative paths are taken from `dir`.
@@ -342,48 +496,51 @@ impl Scenario {
 
     /// [`Scenario::resolve`] taking the robot from `robots` (read once for many scenarios).
     pub fn resolve_with(label: &str, dir: &FsPath, file: ScenarioFile, robots: Option<&Robots>) -> Result<Scenario, ScenarioError> {
-        let err = |m: String| ScenarioError { path: label.to_string(), message: m };
+        let err = |p: ScenarioProblem| ScenarioError::new(label, p);
+        let val = |m: String| err(ScenarioProblem::Value(m));
+        let pose = |m: String| err(ScenarioProblem::Pose(m));
+        let ik_err = |e: crate::ik::IkError| err(ScenarioProblem::Ik(e));
         if let Some(name) = &file.name {
             check_name(name).map_err(err)?;
         }
-        check_bounds(&file).map_err(err)?;
+        check_bounds(&file).map_err(val)?;
         if !(file.duration.is_finite() && file.duration > 0.0) {
-            return Err(err(format!("duration = {} must be positive (s)", file.duration)));
+            return Err(val(format!("duration = {} must be positive (s)", file.duration)));
         }
         if !(file.output_rate.is_finite() && file.output_rate > 0.0) {
-            return Err(err(format!("output_rate = {} must be positive (Hz)", file.output_rate)));
+            return Err(val(format!("output_rate = {} must be positive (Hz)", file.output_rate)));
         }
-        file.integrator.validate().map_err(err)?;
-        file.path.validate().map_err(|e| err(if e.starts_with("path.") { e } else { format!("path: {e}") }))?;
+        file.integrator.validate().map_err(|e| err(e.into()))?;
+        file.path.validate().map_err(|e| err(e.into()))?;
         if !(file.reach_margin.is_finite() && file.reach_margin >= 0.0) {
-            return Err(err(format!("reach_margin = {} must be >= 0 (m)", file.reach_margin)));
+            return Err(val(format!("reach_margin = {} must be >= 0 (m)", file.reach_margin)));
         }
         if !(file.controller.ik_soft_band.is_finite() && file.controller.ik_soft_band >= 0.0) {
-            return Err(err(format!("controller.ik_soft_band = {} must be >= 0 (m)", file.controller.ik_soft_band)));
+            return Err(val(format!("controller.ik_soft_band = {} must be >= 0 (m)", file.controller.ik_soft_band)));
         }
         if file.controller.kind != "pd-voltage" {
-            return Err(err(format!("controller.type = \"{}\" is unknown: use \"pd-voltage\"", file.controller.kind)));
+            return Err(val(format!("controller.type = \"{}\" is unknown: use \"pd-voltage\"", file.controller.kind)));
         }
         let robot_path = dir.join(&file.robot);
         let sidecar_path = file.robot_sidecar.as_ref().map(|s| dir.join(s));
         if let (Some(name), Some(p)) = (&file.robot_sidecar, &sidecar_path)
             && !p.is_file()
         {
-            return Err(err(format!("robot_sidecar = {name:?}: {} is not a file (the path is relative to the scenario file)", p.display())));
+            return Err(val(format!("robot_sidecar = {name:?}: {} is not a file (the path is relative to the scenario file)", p.display())));
         }
         let model = match robots {
             Some(r) => r.get(&robot_path, sidecar_path.as_deref()),
-            None => crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()).map_err(|e| e.to_string()),
+            None => crate::model::load_robot_with_sidecar(&robot_path, sidecar_path.as_deref()),
         }
-        .map_err(|e| err(format!("robot: {e}")))?;
+        .map_err(|e| err(ScenarioProblem::Robot(e)))?;
         let locked: Vec<(String, f64)> = file.locked.iter().map(|(k, v)| (k.clone(), v.0)).collect();
         let mut model = model.lock(&robot_path.display().to_string(), &locked).map_err(|e| match e {
-            crate::model::ModelError::Invalid { field, reason, .. } => err(format!("{field} {reason}")),
-            other => err(format!("robot: {other}")),
+            crate::model::ModelError::Invalid { field, reason, .. } => val(format!("{field} {reason}")),
+            other => err(ScenarioProblem::Robot(other)),
         })?;
         let n = model.nv();
-        let kp = file.controller.kp.expand(n, "controller.kp").map_err(err)?;
-        let kd = file.controller.kd.expand(n, "controller.kd").map_err(err)?;
+        let kp = file.controller.kp.expand(n, "controller.kp").map_err(val)?;
+        let kd = file.controller.kd.expand(n, "controller.kd").map_err(val)?;
 
         // Contacts.
         let mut contacts = Vec::new();
@@ -395,22 +552,22 @@ impl Scenario {
             if !spec.enabled {
                 continue;
             }
-            let p = contact_point(&model, spec, &field).map_err(err)?;
-            spec.surface.validate().map_err(|e| err(format!("{field}.surface: {e}")))?;
+            let p = contact_point(&model, spec, &field).map_err(val)?;
+            spec.surface.validate().map_err(|source| err(ScenarioProblem::Surface { field: field.clone(), source }))?;
             if !(spec.mu.is_finite() && spec.mu >= 0.0) {
-                return Err(err(format!("{field}.mu = {} must be finite and >= 0", spec.mu)));
+                return Err(val(format!("{field}.mu = {} must be finite and >= 0", spec.mu)));
             }
             if !(spec.slip_eps.is_finite() && spec.slip_eps >= 0.0) {
-                return Err(err(format!("{field}.slip_eps = {} must be finite and >= 0 (m/s)", spec.slip_eps)));
+                return Err(val(format!("{field}.slip_eps = {} must be finite and >= 0 (m/s)", spec.slip_eps)));
             }
             if let Some(k) = contacts.iter().position(|c: &Contact| c.body == p.body && (c.point - p.position).norm() <= 1e-9) {
-                return Err(err(format!(
+                return Err(val(format!(
                     "{field} (point `{}`) braces the same point as {} (point `{}`): two contacts on one point give equal constraint rows (a singular system); remove one or set {field}.enabled = false",
                     p.name, fields[k], contacts[k].name
                 )));
             }
             if let Some(k) = contacts.iter().position(|c: &Contact| c.name == p.name) {
-                return Err(err(format!(
+                return Err(val(format!(
                     "{field} and {} are both named `{}` (their columns would clash): give {field}.name",
                     fields[k], p.name
                 )));
@@ -429,19 +586,19 @@ impl Scenario {
 
         let braced = model
             .point_or_link(&file.controller.braced_point)
-            .ok_or_else(|| err(format!("controller.braced_point = \"{}\" {}", file.controller.braced_point, not_a_point(&model))))?;
+            .ok_or_else(|| val(format!("controller.braced_point = \"{}\" {}", file.controller.braced_point, not_a_point(&model))))?;
         let hand = model
             .point_or_link(&file.controller.hand)
-            .ok_or_else(|| err(format!("controller.hand = \"{}\" {}", file.controller.hand, not_a_point(&model))))?;
+            .ok_or_else(|| val(format!("controller.hand = \"{}\" {}", file.controller.hand, not_a_point(&model))))?;
         if let Some(p) = &file.payload {
             let body = match &p.body {
                 Some(name) => model.body_index(name).ok_or_else(|| {
                     let names: Vec<&str> = model.bodies.iter().map(|b| b.name.as_str()).collect();
-                    err(format!("payload.body = \"{name}\" is not a moving link of the robot (its links: {})", names.join(", ")))
+                    val(format!("payload.body = \"{name}\" is not a moving link of the robot (its links: {})", names.join(", ")))
                 })?,
                 None => hand.body,
             };
-            let inertia = check_payload(p).map_err(err)?;
+            let inertia = check_payload(p).map_err(val)?;
             model.add_payload(body, p.mass, Vec3::from(p.com), inertia);
         }
         let hand_wrench = match (file.hand_force, file.hand_torque) {
@@ -449,7 +606,7 @@ impl Scenario {
             (f, tq) => {
                 for (key, v) in [("hand_force", f), ("hand_torque", tq)].into_iter().filter_map(|(k, v)| v.map(|v| (k, v))) {
                     if !v.iter().all(|x| x.is_finite() && x.abs() <= bounds::MAX_HAND_FORCE) {
-                        return Err(err(format!(
+                        return Err(val(format!(
                             "{key} = {v:?} must be three finite numbers of at most {} in size (world frame, N or N m)",
                             show(bounds::MAX_HAND_FORCE)
                         )));
@@ -472,7 +629,7 @@ impl Scenario {
         };
         let finish_ik = |ik: SubChainIk| -> Result<SubChainIk, ScenarioError> {
             let spatial = ik.redundant().is_some();
-            let ik = ik.with_soft_band(file.controller.ik_soft_band).with_redundant(ik_opts).map_err(err)?;
+            let ik = ik.with_soft_band(file.controller.ik_soft_band).with_redundant(ik_opts).map_err(ik_err)?;
             Ok(match (file.controller.ik_stop, spatial) {
                 (Some(d), _) => ik.with_stop(d),
                 (None, true) => ik.with_stop(DEFAULT_IK_STOP),
@@ -481,45 +638,45 @@ impl Scenario {
         };
         // Initial pose.
         let (q0, ik) = match (&file.brace, &file.initial) {
-            (Some(_), Some(_)) => return Err(err("give either `brace.x` (or `brace.at`) or `initial.q`, not both".into())),
-            (None, None) => return Err(err("missing the initial pose: give `initial.q` or `brace.x`".into())),
+            (Some(_), Some(_)) => return Err(val("give either `brace.x` (or `brace.at`) or `initial.q`, not both".into())),
+            (None, None) => return Err(val("missing the initial pose: give `initial.q` or `brace.x`".into())),
             (Some(b), None) if b.at.is_some() || b.x.is_none() => {
                 let Some(at) = b.at else {
-                    return Err(err("[brace] needs `x` (a planar arm's elbow on the table) or `at = [u, v]` (a point on the surface)".into()));
+                    return Err(val("[brace] needs `x` (a planar arm's elbow on the table) or `at = [u, v]` (a point on the surface)".into()));
                 };
                 if b.x.is_some() {
-                    return Err(err("give either `brace.x` or `brace.at`, not both".into()));
+                    return Err(val("give either `brace.x` or `brace.at`, not both".into()));
                 }
                 let uv = [at[0].0, at[1].0];
                 let field = format!("brace.at = [{}, {}]", show(uv[0]), show(uv[1]));
                 let posture: Vec<f64> = match &b.posture {
-                    Some(p) if p.len() != n => return Err(err(format!("brace.posture has {} values but the robot has {n} joints", p.len()))),
+                    Some(p) if p.len() != n => return Err(val(format!("brace.posture has {} values but the robot has {n} joints", p.len()))),
                     Some(p) => p.iter().map(|x| x.0).collect(),
                     None => vec![0.0; n],
                 };
                 if let Some(i) = posture.iter().position(|x| !x.is_finite()) {
-                    return Err(err(format!("brace.posture[{i}] is not finite")));
+                    return Err(val(format!("brace.posture[{i}] is not finite")));
                 }
                 // The contact's own point when there is one (it may lie anywhere on the braced
                 // body), else the controller's braced point, on the contact's surface.
                 let (body, point, surface) = match (contacts.first(), &file.contact) {
                     (Some(c), _) => (c.body, c.point, c.surface),
                     (None, Some(spec)) => (braced.body, braced.position, spec.surface),
-                    (None, None) => return Err(err(format!("{field} needs a [contact] whose surface the coordinates are on"))),
+                    (None, None) => return Err(val(format!("{field} needs a [contact] whose surface the coordinates are on"))),
                 };
                 if body != braced.body {
-                    return Err(err(format!(
+                    return Err(val(format!(
                         "{field}: the contact's point is on body {} but controller.braced_point `{}` on body {}: brace.at places the braced body's point",
                         model.bodies[body].name, file.controller.braced_point, model.bodies[braced.body].name
                     )));
                 }
                 let q = super::brace_at::place_braced(&model, &mut data, body, &point, &nalgebra::DVector::from_vec(posture), &surface, uv)
-                    .map_err(|m| err(format!("{field}: {m}")))?;
-                let mut ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, q.as_slice()).map_err(err)?;
+                    .map_err(|source| err(ScenarioProblem::BraceAt { field: field.clone(), source }))?;
+                let mut ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, q.as_slice()).map_err(ik_err)?;
                 let start = file.path.start();
-                let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(err)?;
+                let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(ik_err)?;
                 if clamped && short > crate::ik::REACHED {
-                    return Err(err(format!(
+                    return Err(pose(format!(
                         "{field}: the path's start {:?} is {short:.4e} m beyond the hand's reach with the point braced there: move brace.at or the path",
                         [start.x, start.y, start.z]
                     )));
@@ -528,27 +685,27 @@ impl Scenario {
             }
             (None, Some(init)) => {
                 if init.q.len() != n {
-                    return Err(err(format!("initial.q has {} values but the robot has {n} joints", init.q.len())));
+                    return Err(val(format!("initial.q has {} values but the robot has {n} joints", init.q.len())));
                 }
                 let q0: Vec<f64> = init.q.iter().map(|x| x.0).collect();
                 if let Some(i) = q0.iter().position(|x| !x.is_finite()) {
-                    return Err(err(format!("initial.q[{i}] is not finite")));
+                    return Err(val(format!("initial.q[{i}] is not finite")));
                 }
-                let ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, &q0).map_err(err)?;
+                let ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, &q0).map_err(ik_err)?;
                 (nalgebra::DVector::from_vec(q0), finish_ik(ik)?)
             }
             (Some(b), None) => {
                 let x = b.x.map(|x| x.0).unwrap_or(f64::NAN);
                 let height_surface = contacts.first().map(|c| c.surface).or(file.contact.as_ref().map(|c| c.surface)).unwrap_or(table());
                 let q = brace_pose(&model, &mut data, braced.body, &braced.position, b, x, &height_surface)
-                    .map_err(|m| err(format!("brace.x = {x}: {m}")))?;
+                    .map_err(|m| pose(format!("brace.x = {x}: {m}")))?;
                 let mut ik = SubChainIk::new(&model, braced.body, hand.body, hand.position, q.as_slice())
-                    .map_err(err)?
+                    .map_err(ik_err)?
                     .with_elbow_sign(b.free_branch);
                 let start = file.path.start();
-                let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(err)?;
+                let (clamped, short) = ik.place_initial(&model, &mut data, start).map_err(ik_err)?;
                 if clamped && short > file.reach_margin {
-                    return Err(err(format!(
+                    return Err(pose(format!(
                         "brace.x = {x}: the path's start {:?} is {short:.4} m beyond the hand's reach from the braced point (reach_margin = {} m)",
                         [start.x, start.y],
                         file.reach_margin
@@ -565,7 +722,7 @@ impl Scenario {
             let gap = c.surface.distance(&r) / c.surface.gradient(&r).norm();
             let margin = c.surface.edge_margin(&r);
             if margin < 0.0 {
-                return Err(err(format!(
+                return Err(pose(format!(
                     "the initial pose puts {spec_field} point `{}` at {:?}, {:.4e} m beyond the edge of its rectangle: move the rectangle (surface.point, half_size) or the pose",
                     c.name,
                     [r.x, r.y, r.z],
@@ -573,7 +730,7 @@ impl Scenario {
                 )));
             }
             if gap.abs() > 1e-6 {
-                return Err(err(format!(
+                return Err(pose(format!(
                     "the initial pose puts {spec_field} point `{}` at {:?}, {gap:.4e} m off its surface: fix initial.q (or use brace.x), or set {spec_field}.enabled = false",
                     c.name,
                     [r.x, r.y, r.z]
@@ -584,7 +741,7 @@ impl Scenario {
         // The path must stay within reach (beyond reach_margin) of the nominally braced hand links.
         let (reach_shortfall, reach_fraction) = reach_check(&model, &mut data, ik.clone(), &file.path, file.duration);
         if reach_shortfall > file.reach_margin {
-            return Err(err(format!(
+            return Err(pose(format!(
                 "the path goes {reach_shortfall:.4} m beyond the hand's reach from the braced point (reach_margin = {} m): move the path or the bracing, or raise reach_margin",
                 file.reach_margin
             )));
@@ -759,15 +916,15 @@ fn express_on_ancestor(model: &Model, p: &crate::model::Point, to: usize) -> Opt
 #[derive(Debug, Default)]
 pub struct Robots(std::sync::Mutex<RobotMap>);
 
-type RobotMap = std::collections::HashMap<(PathBuf, Option<PathBuf>), Result<Model, String>>;
+type RobotMap = std::collections::HashMap<(PathBuf, Option<PathBuf>), Result<Model, crate::model::ModelError>>;
 
 impl Robots {
     /// The model of the robot file `path` (with a URDF's `sidecar`, if given), as
     /// `crate::model::load_robot_with_sidecar` reads it.
-    pub fn get(&self, path: &FsPath, sidecar: Option<&FsPath>) -> Result<Model, String> {
+    pub fn get(&self, path: &FsPath, sidecar: Option<&FsPath>) -> Result<Model, crate::model::ModelError> {
         let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
         map.entry((path.to_path_buf(), sidecar.map(FsPath::to_path_buf)))
-            .or_insert_with(|| crate::model::load_robot_with_sidecar(path, sidecar).map_err(|e| e.to_string()))
+            .or_insert_with(|| crate::model::load_robot_with_sidecar(path, sidecar))
             .clone()
     }
 
@@ -786,12 +943,12 @@ fn parse_file(v: toml::Value) -> Result<(), toml::de::Error> {
 }
 
 /// A scenario name names the output folder (`out/NAME`, `out/sweep-NAME`): one plain folder name.
-pub fn check_name(name: &str) -> Result<(), String> {
+pub fn check_name(name: &str) -> Result<(), ScenarioProblem> {
     let plain = name.chars().all(|c| c.is_ascii_alphanumeric() || "._-+".contains(c));
     if name.is_empty() || name.len() > 100 || !plain || name.starts_with('.') {
-        return Err(format!(
+        return Err(ScenarioProblem::Value(format!(
             "name = {name:?} must be a plain folder name (it names the output folder out/NAME): 1 to 100 letters, digits, `.`, `_`, `-` or `+`, not starting with `.`"
-        ));
+        )));
     }
     Ok(())
 }
@@ -969,27 +1126,28 @@ fn brace_pose(model: &Model, data: &mut Data, body: usize, point: &Vec3, b: &Bra
 
 /// `[path] type = "waypoints", csv = "FILE"` (relative to the scenario): the CSV's `t,x,y[,z]`
 /// rows become the path's `times` and `points`.
-fn inline_waypoints_csv(doc: &mut toml::Value, dir: &FsPath) -> Result<(), String> {
+fn inline_waypoints_csv(doc: &mut toml::Value, dir: &FsPath) -> Result<(), ScenarioProblem> {
+    let bad = |m: String| ScenarioProblem::Value(m);
     let Some(path) = doc.get_mut("path").and_then(|p| p.as_table_mut()) else { return Ok(()) };
     let Some(csv) = path.get("csv") else { return Ok(()) };
-    let file = csv.as_str().ok_or("path.csv must be a file name (a string)")?;
+    let file = csv.as_str().ok_or_else(|| bad("path.csv must be a file name (a string)".into()))?;
     if path.get("type").and_then(|t| t.as_str()) != Some("waypoints") {
-        return Err("path.csv is only for `type = \"waypoints\"`".into());
+        return Err(bad("path.csv is only for `type = \"waypoints\"`".into()));
     }
     if path.contains_key("times") || path.contains_key("points") {
-        return Err("give path.csv or path.times/points, not both".into());
+        return Err(bad("give path.csv or path.times/points, not both".into()));
     }
     // A regular file of bounded size: `/dev/zero` or a FIFO would be read forever.
     const MAX_CSV_BYTES: u64 = 64 << 20;
     let full = dir.join(file);
     match std::fs::metadata(&full) {
-        Ok(m) if !m.is_file() => return Err(format!("path.csv = {file:?} is not a regular file")),
+        Ok(m) if !m.is_file() => return Err(bad(format!("path.csv = {file:?} is not a regular file"))),
         Ok(m) if m.len() > MAX_CSV_BYTES => {
-            return Err(format!("path.csv = {file:?} holds {} bytes, beyond the bound of {MAX_CSV_BYTES} (64 MiB)", m.len()))
+            return Err(bad(format!("path.csv = {file:?} holds {} bytes, beyond the bound of {MAX_CSV_BYTES} (64 MiB)", m.len())))
         }
         _ => {}
     }
-    let Path::Waypoints { times, points } = Path::waypoints_from_csv(&full).map_err(|e| format!("path.csv: {e}"))? else {
+    let Path::Waypoints { times, points } = Path::waypoints_from_csv(&full).map_err(ScenarioProblem::Waypoints)? else {
         unreachable!("waypoints_from_csv returns waypoints")
     };
     path.remove("csv");
@@ -1002,11 +1160,16 @@ fn inline_waypoints_csv(doc: &mut toml::Value, dir: &FsPath) -> Result<(), Strin
 /// Set a dotted key in a TOML document: `brace.x`, `path.radius`, `extra_contacts.0.mu`. The value
 /// text is read as TOML (number, boolean, array, quoted string) or else taken as a string
 /// (`0.25pi`, `nominal`).
-pub fn set_key(doc: &mut toml::Value, key: &str, value: &str) -> Result<(), String> {
-    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.into())),
-        Err(_) => toml::Value::String(value.to_string()),
-    };
+pub fn set_key(doc: &mut toml::Value, key: &str, value: &str) -> Result<(), ScenarioProblem> {
+    Override::parse(key, value).apply(doc)
+}
+
+/// Set a dotted key in a TOML document to a value already parsed.
+pub fn set_value(doc: &mut toml::Value, key: &str, parsed: toml::Value) -> Result<(), ScenarioProblem> {
+    set_path(doc, key, parsed).map_err(ScenarioProblem::Key)
+}
+
+fn set_path(doc: &mut toml::Value, key: &str, parsed: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(format!("`{key}` is not a dotted key (like brace.x or path.radius)"));

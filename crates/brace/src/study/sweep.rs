@@ -9,7 +9,7 @@
 //! and every shard samples every part of the grid, so their costs balance too.
 
 use super::run::{run, Summary};
-use super::scenario::{Robots, Scenario, ScenarioError};
+use super::scenario::{Override, Robots, Scenario, ScenarioDoc, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -28,7 +28,11 @@ pub struct Axis {
 pub const MAX_AXIS_POINTS: usize = 10_000_000;
 
 /// Parse `KEY=VALUES`: `a..b:n` (n points from a to b inclusive), `a,b,c`, or one value.
-pub fn parse_axis(spec: &str) -> Result<Axis, String> {
+pub fn parse_axis(spec: &str) -> Result<Axis, SweepError> {
+    axis_of(spec).map_err(SweepError::Spec)
+}
+
+fn axis_of(spec: &str) -> Result<Axis, String> {
     let (key, vals) = spec.split_once('=').ok_or_else(|| format!("`{spec}`: write KEY=VALUES, e.g. brace.x=0.45..0.90:46"))?;
     let key = key.trim().to_string();
     if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
@@ -171,9 +175,24 @@ pub enum SweepError {
         #[source]
         source: ScenarioError,
     },
+    /// A point of [`check_points`] that does not load.
+    #[error("at {at}: {source}")]
+    Check {
+        at: String,
+        #[source]
+        source: ScenarioError,
+    },
     /// A point whose simulation failed.
-    #[error("point {index} ({at}): {message}")]
-    Run { index: usize, at: String, message: String },
+    #[error("point {index} ({at}): {source}")]
+    Run {
+        index: usize,
+        at: String,
+        #[source]
+        source: crate::sim::SimError,
+    },
+    /// A file of the sweep that cannot be written (`action` is `writing` or `renaming`).
+    #[error("{action} {path}: {reason}")]
+    Write { action: &'static str, path: String, reason: String },
     /// Reading or writing the sweep folder.
     #[error("{path}: {message}")]
     Storage { path: String, message: String },
@@ -182,17 +201,37 @@ pub enum SweepError {
     Merge(String),
 }
 
+impl SweepError {
+    /// [`crate::ErrorKind::Input`] for a bad spec or shards that do not merge, the point's own
+    /// kind for a point that does not load, [`crate::ErrorKind::Numerical`] for a failed run and
+    /// [`crate::ErrorKind::Io`] for the sweep folder.
+    pub fn kind(&self) -> crate::ErrorKind {
+        use crate::ErrorKind;
+        match self {
+            SweepError::Spec(_) | SweepError::Merge(_) => ErrorKind::Input,
+            SweepError::Point { source, .. } | SweepError::Check { source, .. } => source.kind(),
+            SweepError::Run { source, .. } => source.kind(),
+            SweepError::Storage { .. } | SweepError::Write { .. } => ErrorKind::Io,
+        }
+    }
+}
+
 fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
     SweepError::Storage { path: path.display().to_string(), message: e.to_string() }
 }
 
 /// Check every point before any simulation: unknown keys, wrong types, poses out of reach.
-pub fn check_points(scenario: &Path, base: &[(String, String)], pts: &[Point]) -> Result<Vec<Scenario>, String> {
+/// The scenario file is read once, and each robot file once.
+pub fn check_points(scenario: &Path, base: &[(String, String)], pts: &[Point]) -> Result<Vec<Scenario>, SweepError> {
+    let check = |p: &Point, source| SweepError::Check { at: label(&p.params), source };
+    let Some(first) = pts.first() else { return Ok(Vec::new()) };
+    let doc = ScenarioDoc::read(scenario).map_err(|e| check(first, e))?;
+    let base = super::scenario::parse_overrides(base);
+    let robots = Robots::default();
     pts.par_iter()
         .map(|p| {
-            let mut ov = base.to_vec();
-            ov.extend(p.params.iter().cloned());
-            Scenario::load(scenario, &ov).map_err(|e| format!("at {}: {e}", label(&p.params)))
+            let own = super::scenario::parse_overrides(&p.params);
+            doc.scenario(base.iter().chain(&own), Some(&robots)).map_err(|e| check(p, e))
         })
         .collect()
 }
@@ -217,9 +256,13 @@ pub struct Plan {
     pub base: Vec<(String, String)>,
     pub axes: Vec<Axis>,
     total: usize,
-    /// The scenario file's text, read by the first [`Plan::load`] (or its read error): the points
-    /// of a sweep are made from one reading of the file.
-    text: std::sync::OnceLock<Result<String, String>>,
+    /// The scenario file read and parsed by the first [`Plan::load`] (or the error): the points
+    /// of a sweep are made from one reading and one parse of the file.
+    doc: std::sync::OnceLock<Result<ScenarioDoc, ScenarioError>>,
+    /// `base` and every axis value parsed once ([`Override::parse`]): a point applies values, it
+    /// parses none.
+    base_overrides: Vec<Override>,
+    axis_overrides: Vec<Vec<Override>>,
     /// The robot files the points name, read once.
     robots: std::sync::Arc<Robots>,
 }
@@ -246,7 +289,9 @@ impl Plan {
         let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.values.len())).ok_or_else(|| {
             SweepError::Spec(format!("the product of the axes' lengths ({}) overflows the point count", axes.iter().map(|a| a.values.len().to_string()).collect::<Vec<_>>().join(" x ")))
         })?;
-        Ok(Plan { scenario: scenario.into(), base, axes, total, text: Default::default(), robots: Default::default() })
+        let base_overrides = super::scenario::parse_overrides(&base);
+        let axis_overrides = axes.iter().map(|a| a.values.iter().map(|v| Override::parse(a.key.as_str(), v)).collect()).collect();
+        Ok(Plan { scenario: scenario.into(), base, axes, total, doc: Default::default(), base_overrides, axis_overrides, robots: Default::default() })
     }
 
     /// Number of points.
@@ -267,16 +312,13 @@ impl Plan {
 
     /// Load (and so check) the scenario of point `index`.
     pub fn load(&self, index: usize) -> Result<Scenario, SweepError> {
-        let params = self.params(index);
-        let mut ov = self.base.clone();
-        ov.extend(params.iter().cloned());
-        let path = &self.scenario;
-        let point = |source| SweepError::Point { index, at: label(&params), source };
-        // As Scenario::load, the scenario file and the robot file read once for every point.
-        let text = self.text.get_or_init(|| std::fs::read_to_string(path).map_err(|e| e.to_string()));
-        let label = path.display().to_string();
-        let text = text.as_ref().map_err(|e| point(ScenarioError { path: label.clone(), message: format!("cannot read: {e}") }))?;
-        Scenario::from_text_with(&label, path.parent().unwrap_or(Path::new(".")), text, &ov, Some(&self.robots)).map_err(point)
+        let digits = self.digits(index);
+        let point = |source| SweepError::Point { index, at: label(&self.params(index)), source };
+        // As Scenario::load, from one parse of the scenario file and one reading of each robot
+        // file for every point.
+        let doc = self.doc.get_or_init(|| ScenarioDoc::read(&self.scenario)).as_ref().map_err(|e| point(e.clone()))?;
+        let own = digits.iter().zip(&self.axis_overrides).map(|(&d, o)| &o[d]);
+        doc.scenario(self.base_overrides.iter().chain(own), Some(&self.robots)).map_err(point)
     }
 
     /// Load the points `indices` in parallel; the error is the first failing point in that order.
@@ -580,7 +622,7 @@ pub fn point_path(dir: &Path, index: usize) -> PathBuf {
 
 /// Simulate one loaded point into its row.
 pub fn run_one(s: &Scenario, index: usize, params: Vec<(String, String)>, pid: u32) -> Result<Row, SweepError> {
-    let out = run(s).map_err(|e| SweepError::Run { index, at: label(&params), message: e.to_string() })?;
+    let out = run(s).map_err(|source| SweepError::Run { index, at: label(&params), source })?;
     Ok(Row { index, params, metrics: flat_metrics(&out.summary), pid })
 }
 
@@ -591,11 +633,11 @@ pub fn run_sweep(
     pts: &[Point],
     dir: Option<&Path>,
     on_done: &(dyn Fn(&Row) + Sync),
-) -> Result<Vec<Row>, String> {
-    let store = dir.map(Store::open).transpose().map_err(|e| e.to_string())?;
+) -> Result<Vec<Row>, SweepError> {
+    let store = dir.map(Store::open).transpose()?;
     let mut done: std::collections::HashMap<usize, Row> = Default::default();
     if let Some(st) = &store {
-        for r in st.read().map_err(|e| e.to_string())? {
+        for r in st.read()? {
             done.entry(r.index).or_insert(r);
         }
     }
@@ -614,7 +656,6 @@ pub fn run_sweep(
             Ok(row)
         })
         .collect::<Result<Vec<Row>, SweepError>>()
-        .map_err(|e| e.to_string())
 }
 
 /// Run the points `indices` of `plan` in parallel, appending each finished row to `store` and
@@ -732,10 +773,11 @@ pub fn read_row(path: &Path) -> Option<Row> {
 }
 
 /// Write via a temporary file and a rename: readers see the old file or the whole new one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| format!("writing {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("renaming {}: {e}", tmp.display()))
+    let failed = |action, e: std::io::Error| SweepError::Write { action, path: tmp.display().to_string(), reason: e.to_string() };
+    std::fs::write(&tmp, bytes).map_err(|e| failed("writing", e))?;
+    std::fs::rename(&tmp, path).map_err(|e| failed("renaming", e))
 }
 
 /// `sweep.csv`: one row per point, parameters then metrics.
@@ -893,7 +935,7 @@ mod tests {
             ov.extend(far.params(i));
             let (SweepError::Point { source, .. }, Err(e)) = (far.load(i).unwrap_err(), Scenario::load(&file, &ov)) else { panic!("point {i} loads") };
             assert_eq!(source, e);
-            assert!(e.message.contains("beyond the hand's reach"), "{e}");
+            assert!(e.to_string().contains("beyond the hand's reach"), "{e}");
         }
         // A missing robot file: the same error, every time (the failure is kept, not retried).
         let dir = std::env::temp_dir().join(format!("brace-plan-robot-{}", std::process::id()));
@@ -903,7 +945,7 @@ mod tests {
         std::fs::write(&missing, text).unwrap();
         let plan = Plan::new(&missing, vec![], vec![parse_axis("brace.x=0.5,0.7").unwrap()]).unwrap();
         let want = Scenario::load(&missing, &[("brace.x".into(), "0.5".into())]).unwrap_err();
-        assert!(want.message.starts_with("robot: "), "{want}");
+        assert!(want.problem.to_string().starts_with("robot: "), "{want}");
         for i in [0, 1, 0] {
             let SweepError::Point { source, .. } = plan.load(i).unwrap_err() else { panic!("loads") };
             assert_eq!(source, want);
