@@ -124,3 +124,51 @@ def test_robot_paths_are_relative_to_the_scenario(tmp_path):
     s = brace.Scenario.from_file(p)
     s.set("duration", 1.0)
     assert s.run().summary["scenario"]["robot"].endswith("paper-4link.urdf")
+
+
+# Errors raise by the kind of the library's typed error, not by their message: one case per kind.
+
+
+def test_bad_input_raises_input_error_by_type():
+    s = brace.Scenario.from_file(SCENARIO)
+    with pytest.raises(brace.InputError) as e:
+        s.set("brace.y", 0.6)
+    assert isinstance(e.value, ValueError) and not isinstance(e.value, OSError)
+    assert (e.value.kind, e.value.variant) == ("input", "Value")
+    with pytest.raises(brace.InputError) as e:
+        s.set("brace..x", 0.5)
+    assert (e.value.kind, e.value.variant) == ("input", "Key")
+    with pytest.raises(brace.InputError) as e:
+        brace.Robot.from_file(ROOT / "scenarios" / "robots" / "paper-4link.toml").dynamics([0.0])
+    assert (e.value.kind, e.value.variant) == ("input", "Length")
+
+
+def test_a_failed_simulation_raises_simulation_error_by_type():
+    s = brace.Scenario.from_file(SCENARIO)
+    s.set("integrator", {"method": "rk4", "step": 0.2})
+    with pytest.raises(brace.SimulationError) as e:
+        s.run()
+    assert isinstance(e.value, RuntimeError) and not isinstance(e.value, ValueError)
+    assert (e.value.kind, e.value.variant) == ("numerical", "NotFinite")
+
+
+def test_an_unreadable_file_raises_file_error_by_type(tmp_path):
+    with pytest.raises(brace.FileError) as e:
+        brace.Scenario.from_file(tmp_path / "missing.toml")
+    # An OSError, and still the ValueError (InputError) it always was.
+    assert isinstance(e.value, OSError) and isinstance(e.value, brace.InputError) and isinstance(e.value, ValueError)
+    assert (e.value.kind, e.value.variant) == ("io", "Read")
+    with pytest.raises(brace.FileError) as e:
+        brace.Robot.from_file(tmp_path / "missing.toml")
+    assert (e.value.kind, e.value.variant) == ("io", "Io")
+
+
+def test_set_converts_values_directly_as_the_text_would_read():
+    # The value converted from the Python object equals the one its --set text parses to.
+    a = brace.Scenario.from_file(SCENARIO)
+    b = brace.Scenario.from_file(SCENARIO)
+    for key, value, text in [("brace.x", 0.6, "0.6"), ("duration", 3, "3"), ("contact.enabled", True, "true"), ("path.center", [0.95, 0.5, 0.0], "[0.95, 0.5, 0.0]"), ("controller.reading", "nominal", "nominal")]:
+        a.set(key, value)
+        b.set(key, text)
+        assert a.overrides[-1] == (key, text)
+    assert np.array_equal(a.q0, b.q0)

@@ -1,8 +1,11 @@
 """Type stub of brace's extension module (crates/brace-py/src/lib.rs).
 
-Errors: ValueError for bad input (a file, a key, a value, a vector's length or shape, a point
-out of reach), RuntimeError when a simulation fails numerically; the messages are those the
-`brace` command-line tool prints.
+Errors raise by the kind of the library's typed error: InputError (a ValueError) for bad input
+(a file, a key, a value, a vector's length or shape, a point out of reach), SimulationError (a
+RuntimeError) when a simulation fails numerically, FileError (an OSError and an InputError) for
+a file that cannot be read or written. Each carries `kind` ("input", "numerical", "io") and
+`variant` (the library error's variant name); the messages are those the `brace` command-line
+tool prints.
 """
 
 from collections.abc import Mapping, Sequence
@@ -14,6 +17,7 @@ import numpy.typing as npt
 
 __version__: str
 __all__ = [
+    "InputError", "SimulationError", "FileError",
     "Robot", "Scenario", "RunResult", "sweep", "optimize", "paper", "_bench_dynamics", "__version__",
     "_sweep_axes", "_sweep_check", "_sweep_batch", "_sweep_resume", "_sweep_table", "_optimize_grid", "_optimize_finish",
 ]
@@ -23,6 +27,15 @@ _Vector = Union[Sequence[float], _FloatArray]
 #: What `Scenario.set` accepts: written as the text `brace run --set KEY=VALUE` would take.
 _Value = Union[bool, int, float, str, Sequence[Any], Mapping[str, Any], np.generic, np.ndarray]
 _StrPath = Union[str, PathLike[str]]
+
+class InputError(ValueError):
+    """Bad input: a file, a key, a value, a vector's shape (`kind` "input", `variant` the error's)."""
+
+class SimulationError(RuntimeError):
+    """A computation that failed on valid input: a simulation, an optimisation (`kind` "numerical")."""
+
+class FileError(InputError, OSError):
+    """A file that cannot be read or written (`kind` "io")."""
 
 @final
 class Robot:

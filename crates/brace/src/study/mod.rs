@@ -7,4 +7,4 @@ pub mod scenario;
 pub mod sweep;
 
 pub use run::{run, RunOutput, Summary};
-pub use scenario::{Scenario, ScenarioError, ScenarioFile};
+pub use scenario::{Override, Scenario, ScenarioDoc, ScenarioError, ScenarioFile, ScenarioProblem};
