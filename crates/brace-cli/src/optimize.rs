@@ -46,13 +46,13 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let vars: Vec<Var> = a.vary.iter().map(|s| parse_var(s).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
-    let objective = Objective::parse(&a.objective).map_err(anyhow::Error::msg)?;
+    let vars: Vec<Var> = a.vary.iter().map(|s| parse_var(s).map_err(anyhow::Error::from)).collect::<Result<_>>()?;
+    let objective = Objective::parse(&a.objective).map_err(anyhow::Error::from)?;
     let base = overrides(&a.with, a.unbraced)?;
     if a.pareto && vars.len() != 1 {
         bail!("--pareto maps the front over one --vary variable");
     }
-    check_box(&a.scenario, &base, &vars).map_err(anyhow::Error::msg)?;
+    check_box(&a.scenario, &base, &vars).map_err(anyhow::Error::from)?;
     let name = Scenario::load(&a.scenario, &base)?.name();
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("optimize-{name}")));
     // `--json` alone is a query, as for `brace run`: it prints and writes nothing.
@@ -61,7 +61,7 @@ pub fn run(a: Args) -> Result<()> {
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     eprintln!("optimizing {} of {name} over {}", objective.name(), vars.iter().map(|v| format!("{} in [{}, {}]", v.key, v.lo, v.hi)).collect::<Vec<_>>().join(", "));
-    let opt = optimize_scenario(&a.scenario, &base, &vars, &objective, a.grid, a.tol).map_err(anyhow::Error::msg)?;
+    let opt = optimize_scenario(&a.scenario, &base, &vars, &objective, a.grid, a.tol).map_err(anyhow::Error::from)?;
 
     let mut json = optimum_json(&vars, &opt);
 
@@ -82,8 +82,8 @@ pub fn run(a: Args) -> Result<()> {
         let n = a.pareto_points.max(2);
         let axis = pareto_axis(v, n);
         let pts = points(std::slice::from_ref(&axis));
-        let scen = brace::study::sweep::check_points(&a.scenario, &base, &pts).map_err(anyhow::Error::msg)?;
-        let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(anyhow::Error::msg)?;
+        let scen = brace::study::sweep::check_points(&a.scenario, &base, &pts).map_err(anyhow::Error::from)?;
+        let rows = run_sweep(&scen, &pts, None, &|_| {}).map_err(anyhow::Error::from)?;
         let pareto = Pareto::from_rows(&axis, &rows);
         let (xs, eta, err) = (&pareto.xs, &pareto.eta, &pareto.err);
         let (fe, fr): (Vec<f64>, Vec<f64>) = pareto.front.iter().map(|&i| (eta[i], err[i])).unzip();

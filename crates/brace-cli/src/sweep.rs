@@ -51,7 +51,7 @@ fn duration_text(secs: f64) -> String {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let axes: Vec<Axis> = a.set.iter().map(|s| parse_axis(s).map_err(anyhow::Error::msg)).collect::<Result<_>>()?;
+    let axes: Vec<Axis> = a.set.iter().map(|s| parse_axis(s).map_err(anyhow::Error::from)).collect::<Result<_>>()?;
     let base = overrides(&a.with, a.unbraced)?;
     let plan = Plan::new(&a.scenario, base, axes)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::WHOLE);

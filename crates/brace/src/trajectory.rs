@@ -621,7 +621,7 @@ mod vec3_serde {
     use super::{Scalar, Vec3};
     use serde::{de::Error, Deserialize, Deserializer, Serialize, Serializer};
 
-    pub fn from_components(v: &[Scalar]) -> Result<Vec3, String> {
+    pub(super) fn from_components(v: &[Scalar]) -> Result<Vec3, String> {
         match v {
             [x, y] => Ok(Vec3::new(x.0, y.0, 0.0)),
             [x, y, z] => Ok(Vec3::new(x.0, y.0, z.0)),

@@ -34,7 +34,7 @@ fn each_kind_of_failure_is_told_by_its_type() {
     assert!(matches!(e.problem, ScenarioProblem::Pose(_)), "{e:?}");
     // A simulation that blows up: Numerical.
     let s = Scenario::load(&repo_path(SCENARIO), &pairs(&[("integrator", "{method = \"rk4\", step = 0.2}")])).unwrap();
-    let e = run(&s).unwrap_err();
+    let Err(e) = run(&s) else { panic!("a step of 0.2 s runs") };
     assert_eq!(e.kind(), ErrorKind::Numerical, "{e}");
 }
 

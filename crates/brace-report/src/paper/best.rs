@@ -47,10 +47,11 @@ pub fn section(scen_dir: &Path, fig_dir: &Path) -> Result<Section> {
         let var = Var { key: "brace.x".into(), lo: X_RANGE.0, hi: X_RANGE.1 };
         let opt = optimize_scenario(&file, &[], &[var], &Objective::Efficiency, 11, 1e-4)
             .with_context(|| format!("optimizing the bracing for r = {r}"))?;
+        let doc = brace::study::ScenarioDoc::read(&file)?;
         let five: Vec<(&'static str, f64, f64)> = paper_positions()
             .into_par_iter()
             .map(|(name, x)| {
-                let s = brace::study::Scenario::load(&file, &[("brace.x".into(), format!("{x:?}"))])?;
+                let s = doc.scenario(&[brace::study::Override::float("brace.x", x)], None)?;
                 let out = brace::study::run(&s)?;
                 Ok((name, x, out.summary.energy.efficiency))
             })
