@@ -313,8 +313,8 @@ fn run_at(bpath: &Path, o: &[(String, String)]) -> std::result::Result<(Scenario
 fn best_place(
     bpath: &Path, goal: &Goal, bounds: &[(f64, f64)], grid: usize, tol: f64, costs: Option<Vec<f64>>, overrides: &(dyn Fn(&[f64]) -> Vec<(String, String)> + Sync),
 ) -> std::result::Result<(Vec<f64>, usize, String, Scenario, RunOutput), String> {
-    let cost = |x: &[f64]| -> std::result::Result<f64, String> { Ok(run_at(bpath, &overrides(x)).map(|(_, r)| goal.cost(&r.summary)).unwrap_or(UNREACHABLE)) };
-    let m = minimize_with_grid(&cost, bounds, grid, tol, costs)?;
+    let cost = |x: &[f64]| -> std::result::Result<f64, brace::study::optimize::OptimizeError> { Ok(run_at(bpath, &overrides(x)).map(|(_, r)| goal.cost(&r.summary)).unwrap_or(UNREACHABLE)) };
+    let m = minimize_with_grid(&cost, bounds, grid, tol, costs).map_err(|e| e.to_string())?;
     if m.cost >= UNREACHABLE {
         return Err("no place in the box can be braced with the pen on its path".into());
     }

@@ -50,18 +50,25 @@ pub enum Surface {
 /// A surface whose parameters describe no surface.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SurfaceError {
+    /// A plane with a non-finite point or a zero normal.
     #[error("plane needs a finite `point` and a finite nonzero `normal`")]
     Plane,
+    /// A sphere with a non-finite centre or a radius not above zero.
     #[error("sphere needs a finite `center` and `radius` > 0")]
     Sphere,
+    /// A rectangle with a non-finite point or axis, or a zero normal.
     #[error("rectangle needs a finite `point`, `axis` and a finite nonzero `normal`")]
     Rectangle,
+    /// A rectangle whose axis is parallel to its normal.
     #[error("rectangle `axis` must not be parallel to its `normal` (it gives the direction of half_size[0] in the plane)")]
     RectangleAxis,
+    /// A rectangle whose half-lengths (m) are not finite and positive.
     #[error("rectangle `half_size` = {0:?} must be two finite lengths > 0 (m)")]
     RectangleHalfSize([f64; 2]),
+    /// A cylinder with a non-finite point or a zero axis.
     #[error("cylinder needs a finite `point` and a finite nonzero `axis`")]
     Cylinder,
+    /// A cylinder whose radius (m) is not finite and positive.
     #[error("cylinder `radius` = {0} must be finite and > 0 (m)")]
     CylinderRadius(f64),
 }

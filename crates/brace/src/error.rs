@@ -18,6 +18,7 @@ pub enum ErrorKind {
 }
 
 impl ErrorKind {
+    /// The kind as Python's exceptions name it: `input`, `numerical` or `io`.
     pub fn name(self) -> &'static str {
         match self {
             ErrorKind::Input => "input",

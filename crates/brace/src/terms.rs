@@ -33,10 +33,24 @@ pub struct DynamicsTerms {
 pub enum TermsError {
     /// A state vector of the wrong length.
     #[error("{field} has {len} values but the robot has {n} joints: give {n} comma-separated numbers")]
-    Length { field: String, len: usize, n: usize },
+    Length {
+        /// The vector's name (`q`, `qd`, ...).
+        field: String,
+        /// Values given.
+        len: usize,
+        /// Joints of the robot.
+        n: usize,
+    },
     /// A state vector with a value that is not finite.
     #[error("{field}[{index}] = {value} is not finite")]
-    NotFinite { field: String, index: usize, value: f64 },
+    NotFinite {
+        /// The vector's name.
+        field: String,
+        /// The entry (0-based).
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// Contact dynamics asked of a robot with motors (they take joint torques).
     #[error("contact: joint `{0}` has a motor; contact dynamics here take joint torques (a robot without motors)")]
     Motor(String),
@@ -47,7 +61,12 @@ pub enum TermsError {
     Dependent,
     /// The points can move in fewer directions than are held: the forces are not unique.
     #[error("contact: the points can move in only {rows} independent directions of the {held} held; the contact forces are not unique")]
-    NotUnique { rows: usize, held: usize },
+    NotUnique {
+        /// Independent constraint rows.
+        rows: usize,
+        /// Directions held.
+        held: usize,
+    },
     /// The constrained solve failed otherwise.
     #[error("contact: {0}")]
     Dynamics(#[source] crate::algorithms::DynamicsError),

@@ -182,7 +182,12 @@ pub enum PathError {
     Invalid(String),
     /// The waypoints file cannot be read.
     #[error("cannot read waypoints file {file}: {reason}")]
-    Read { file: String, reason: String },
+    Read {
+        /// The file.
+        file: String,
+        /// The system's reason.
+        reason: String,
+    },
     /// A waypoints file that does not hold waypoints (the message names the file and line).
     #[error("{0}")]
     Csv(String),

@@ -6,20 +6,33 @@ use serde::Deserialize;
 /// A number or a vector of numbers that does not parse.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum UnitsError {
+    /// Text that is not a number.
     #[error("`{0}` is not a number (write e.g. 0.5, -1e-3, 0.25pi, -pi/2)")]
     NotANumber(String),
+    /// A number that is not finite.
     #[error("`{0}` is not finite")]
     NotFinite(String),
+    /// An empty vector.
     #[error("is empty: give comma-separated numbers, e.g. 0.1,-0.2,0.25pi")]
     EmptyVector,
     /// Entry `entry` (1-based) of `count` is blank.
     #[error("`{text}`: entry {entry} of {count} is empty (two commas in a row, or a comma at an end)")]
-    EmptyEntry { text: String, entry: usize, count: usize },
+    EmptyEntry {
+        /// The vector as written.
+        text: String,
+        /// The blank entry (1-based).
+        entry: usize,
+        /// Entries in all.
+        count: usize,
+    },
     /// Entry `entry` (1-based) of `count` does not parse.
     #[error("entry {entry} of {count}: {source}")]
     Entry {
+        /// The entry (1-based).
         entry: usize,
+        /// Entries in all.
         count: usize,
+        /// Why it does not parse.
         #[source]
         source: Box<UnitsError>,
     },

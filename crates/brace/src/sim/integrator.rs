@@ -51,12 +51,21 @@ fn is_default_max_steps(n: &u64) -> bool {
 /// Integrator settings that cannot run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum IntegratorError {
+    /// An RK4 step (s) that is not positive and finite.
     #[error("integrator.step = {0} must be positive")]
     Step(f64),
     #[error("integrator.rtol = {rtol}, atol = {atol} must be positive")]
-    Tolerances { rtol: f64, atol: f64 },
+    /// Relative or absolute tolerances that are not positive and finite.
+    Tolerances {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+    /// A largest adaptive step (s) that is not positive.
     #[error("integrator.max_step = {0} must be positive")]
     MaxStep(f64),
+    /// A step budget of zero.
     #[error("integrator.max_steps = 0 must be at least 1")]
     NoSteps,
 }

@@ -25,17 +25,27 @@ use nalgebra::DVector;
 /// Why a place on a surface cannot take the braced point.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BraceAtError {
+    /// The surface has no (u, v) coordinates (a sphere or a cylinder).
     #[error("needs a flat surface (a plane or a rectangle) to give coordinates on")]
     NotFlat,
+    /// A coordinate that is not finite.
     #[error("must be two finite numbers (m)")]
     NotFinite,
+    /// The IK of the braced joints could not be set up.
     #[error(transparent)]
     Ik(#[from] IkError),
     /// No pose of the braced joints puts the point there: `why` says which obstacle.
     #[error(
         "the point {target:?} on the surface cannot take the braced point: {why} (the closest pose misses it by {miss:.4e} m); choose a place within reach or another brace.posture"
     )]
-    Unreachable { target: [f64; 3], why: &'static str, miss: f64 },
+    Unreachable {
+        /// The place in world coordinates (m).
+        target: [f64; 3],
+        /// The obstacle: out of reach, a joint limit, ...
+        why: &'static str,
+        /// How far the closest pose leaves the point from it (m).
+        miss: f64,
+    },
 }
 
 impl BraceAtError {

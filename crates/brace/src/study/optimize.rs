@@ -26,7 +26,9 @@ pub enum OptimizeError {
     /// The scenario does not load at a corner (or the centre) of the box, before any simulation.
     #[error("at the bound {at}: {source}")]
     Bound {
+        /// The bound's values, as overrides.
         at: String,
+        /// Why it does not load.
         #[source]
         source: ScenarioError,
     },
@@ -38,14 +40,21 @@ pub enum OptimizeError {
     Run(#[from] crate::sim::SimError),
     /// Grid costs that do not fit the grid.
     #[error("{got} grid costs for a grid of {total} points")]
-    GridCosts { got: usize, total: usize },
+    GridCosts {
+        /// Costs given.
+        got: usize,
+        /// Points of the grid.
+        total: usize,
+    },
     /// A grid point with no row among the sweep's rows.
     #[error("no row for the grid point {0:?}")]
     NoRow(Vec<String>),
     /// The solver stopped on an error of an evaluation (`source`) or its own.
     #[error("{method}: {source}")]
     Solver {
+        /// The solver (Brent, Nelder-Mead, ...).
         method: &'static str,
+        /// The failure that stopped it.
         #[source]
         source: Box<OptimizeError>,
     },

@@ -27,6 +27,7 @@ pub struct ScenarioError {
 }
 
 impl ScenarioError {
+    /// The error of the scenario file `path`.
     pub fn new(path: impl Into<String>, problem: ScenarioProblem) -> ScenarioError {
         ScenarioError { path: path.into(), problem }
     }
@@ -69,13 +70,23 @@ pub enum ScenarioProblem {
     Waypoints(#[source] crate::trajectory::PathError),
     /// A contact's surface that describes no surface.
     #[error("{field}.surface: {source}")]
-    Surface { field: String, source: crate::contact::SurfaceError },
+    Surface {
+        /// The contact's key (`contact`, `extra_contacts[1]`).
+        field: String,
+        /// What is wrong with the surface.
+        source: crate::contact::SurfaceError,
+    },
     /// Integrator settings that cannot run.
     #[error(transparent)]
     Integrator(#[from] crate::sim::integrator::IntegratorError),
     /// `brace.at`: no braced pose puts the point there (`field` is `brace.at = [u, v]`).
     #[error("{field}: {source}")]
-    BraceAt { field: String, source: super::brace_at::BraceAtError },
+    BraceAt {
+        /// The key as written.
+        field: String,
+        /// Why the place cannot be braced.
+        source: super::brace_at::BraceAtError,
+    },
 }
 
 impl ScenarioProblem {
@@ -98,11 +109,14 @@ impl ScenarioProblem {
 /// `extra_contacts.0.mu`) and its value, parsed once however many scenarios it is applied to.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
+    /// The dotted key.
     pub key: String,
+    /// Its value, parsed.
     pub value: toml::Value,
 }
 
 impl Override {
+    /// An override of `key` with a parsed value.
     pub fn new(key: impl Into<String>, value: toml::Value) -> Override {
         Override { key: key.into(), value }
     }
@@ -139,7 +153,9 @@ pub fn parse_overrides(pairs: &[(String, String)]) -> Vec<Override> {
 /// evaluations of an optimiser are made from one reading of the file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenarioDoc {
+    /// The name of the file in errors (its path).
     pub label: String,
+    /// The folder its relative paths start from.
     pub dir: PathBuf,
     doc: toml::Value,
 }

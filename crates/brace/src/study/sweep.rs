@@ -187,21 +187,33 @@ pub enum SweepError {
     /// A point of [`check_points`] that does not load.
     #[error("at {at}: {source}")]
     Check {
+        /// The point's overrides, as text.
         at: String,
+        /// Why it does not load.
         #[source]
         source: ScenarioError,
     },
     /// A point whose simulation failed.
     #[error("point {index} ({at}): {source}")]
     Run {
+        /// The point's index.
         index: usize,
+        /// Its overrides, as text.
         at: String,
+        /// Why the run failed.
         #[source]
         source: crate::sim::SimError,
     },
     /// A file of the sweep that cannot be written (`action` is `writing` or `renaming`).
     #[error("{action} {path}: {reason}")]
-    Write { action: &'static str, path: String, reason: String },
+    Write {
+        /// `writing` or `renaming`.
+        action: &'static str,
+        /// The file.
+        path: String,
+        /// The system's reason.
+        reason: String,
+    },
     /// Reading or writing the sweep folder.
     #[error("{path}: {message}")]
     Storage {
