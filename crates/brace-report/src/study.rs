@@ -30,11 +30,12 @@ use crate::paper::doc::{Cell, Doc, Fmt, Section, Table};
 use crate::plot::{bar_chart, heat_map, line_chart, multi_panel, xy_chart, Marker, Panel, Series, Style};
 use crate::{Error, Result};
 use brace::study::optimize::{grid_per_axis, minimize_with_grid, Objective};
+use brace::study::scenario::{Override, Robots, ScenarioDoc};
 use brace::study::{run, RunOutput, Scenario};
 use rayon::prelude::*;
 use serde::Deserialize;
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// The study file as written.
@@ -103,18 +104,20 @@ pub struct PayloadSpec {
 
 impl PayloadSpec {
     /// The scenario override `payload = { ... }` (checked when the scenario loads).
-    pub fn overrides(&self) -> (String, String) {
-        let mut t = vec![format!("mass = {:?}", self.mass)];
+    pub fn overrides(&self) -> Override {
+        let floats = |v: &[f64]| toml::Value::Array(v.iter().map(|&x| toml::Value::Float(x)).collect());
+        let mut t = toml::Table::new();
+        t.insert("mass".into(), toml::Value::Float(self.mass));
         if let Some(c) = self.com {
-            t.push(format!("com = {c:?}"));
+            t.insert("com".into(), floats(&c));
         }
         if let Some(i) = self.inertia {
-            t.push(format!("inertia = {i:?}"));
+            t.insert("inertia".into(), floats(&i));
         }
         if let Some(b) = &self.body {
-            t.push(format!("body = {b:?}"));
+            t.insert("body".into(), toml::Value::String(b.clone()));
         }
-        ("payload".into(), format!("{{ {} }}", t.join(", ")))
+        Override::new("payload", toml::Value::Table(t))
     }
 }
 
@@ -169,17 +172,17 @@ impl Goal {
 const UNREACHABLE: f64 = 1e30;
 
 /// The overrides of the map's cell at `(u, v)`, as the study runs it (and `brace run --set` would).
-pub fn cell_overrides(base: &[(String, String)], u: f64, v: f64) -> Vec<(String, String)> {
+pub fn cell_overrides(base: &[Override], u: f64, v: f64) -> Vec<Override> {
     let mut o = base.to_vec();
-    o.push(("brace.at.0".into(), format!("{u:?}")));
-    o.push(("brace.at.1".into(), format!("{v:?}")));
+    o.push(Override::float("brace.at.0", u));
+    o.push(Override::float("brace.at.1", v));
     o
 }
 
 /// The overrides of the place `(u, v)` on the table and `s` along the forearm segment.
-pub fn place_overrides(base: &[(String, String)], u: f64, v: f64, s: f64) -> Vec<(String, String)> {
+pub fn place_overrides(base: &[Override], u: f64, v: f64, s: f64) -> Vec<Override> {
     let mut o = cell_overrides(base, u, v);
-    o.push(("contact.along".into(), format!("{s:?}")));
+    o.push(Override::float("contact.along", s));
     o
 }
 
@@ -299,9 +302,25 @@ fn run_numbers(out: &RunOutput, s: &Scenario) -> Value {
     })
 }
 
+/// A scenario file read and parsed once, and the robot files its variants read (once each).
+struct Source {
+    doc: ScenarioDoc,
+    robots: Robots,
+}
+
+impl Source {
+    fn read(path: &Path) -> Result<Source> {
+        Ok(Source { doc: ScenarioDoc::read(path).map_err(|e| Error::Library(e.to_string()))?, robots: Robots::default() })
+    }
+
+    fn load(&self, o: &[Override]) -> std::result::Result<Scenario, brace::study::ScenarioError> {
+        self.doc.scenario(o, Some(&self.robots))
+    }
+}
+
 /// Load and run the braced scenario with overrides.
-fn run_at(bpath: &Path, o: &[(String, String)]) -> std::result::Result<(Scenario, RunOutput), String> {
-    let s = Scenario::load(bpath, o).map_err(|e| e.to_string())?;
+fn run_at(bpath: &Source, o: &[Override]) -> std::result::Result<(Scenario, RunOutput), String> {
+    let s = bpath.load(o).map_err(|e| e.to_string())?;
     let r = run(&s).map_err(|e| e.to_string())?;
     Ok((s, r))
 }
@@ -311,7 +330,7 @@ fn run_at(bpath: &Path, o: &[(String, String)]) -> std::result::Result<(Scenario
 /// arm cannot take costs [`UNREACHABLE`]. The optimum's run is returned with it.
 #[allow(clippy::type_complexity)]
 fn best_place(
-    bpath: &Path, goal: &Goal, bounds: &[(f64, f64)], grid: usize, tol: f64, costs: Option<Vec<f64>>, overrides: &(dyn Fn(&[f64]) -> Vec<(String, String)> + Sync),
+    bpath: &Source, goal: &Goal, bounds: &[(f64, f64)], grid: usize, tol: f64, costs: Option<Vec<f64>>, overrides: &(dyn Fn(&[f64]) -> Vec<Override> + Sync),
 ) -> std::result::Result<(Vec<f64>, usize, String, Scenario, RunOutput), String> {
     let cost = |x: &[f64]| -> std::result::Result<f64, brace::study::optimize::OptimizeError> { Ok(run_at(bpath, &overrides(x)).map(|(_, r)| goal.cost(&r.summary)).unwrap_or(UNREACHABLE)) };
     let m = minimize_with_grid(&cost, bounds, grid, tol, costs).map_err(|e| e.to_string())?;
@@ -360,9 +379,9 @@ struct Variant {
 }
 
 /// Run one variant: `base` holds the duration and payload overrides.
-fn variant(f: &StudyFile, study: &Path, bpath: &Path, upath: &Path, base: &[(String, String)], log: &(dyn Fn(&str) + Sync)) -> Result<Variant> {
+fn variant(f: &StudyFile, study: &Path, bpath: &Source, upath: &Source, base: &[Override], log: &(dyn Fn(&str) + Sync)) -> Result<Variant> {
     let t0 = Instant::now();
-    let load = |p: &Path, o: &[(String, String)]| Scenario::load(p, o).map_err(|e| Error::Library(e.to_string()));
+    let load = |p: &Source, o: &[Override]| p.load(o).map_err(|e| Error::Library(e.to_string()));
     let (sb, su) = (load(bpath, base)?, load(upath, base)?);
     let Some(at0) = sb.file.brace.as_ref().and_then(|b| b.at) else {
         return Err(bad(study, format!("braced = {:?} must place its braced point by `brace.at = [u, v]` (the map varies it)", f.braced)));
@@ -478,10 +497,10 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
     let t0 = Instant::now();
     let f = read(study)?;
     let dir = study.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let (bpath, upath): (PathBuf, PathBuf) = (dir.join(&f.braced), dir.join(&f.unbraced));
-    let base: Vec<(String, String)> = f.duration.map(|d| vec![("duration".to_string(), format!("{d:?}"))]).unwrap_or_default();
+    let (bpath, upath) = (Source::read(&dir.join(&f.braced))?, Source::read(&dir.join(&f.unbraced))?);
+    let base: Vec<Override> = f.duration.map(|d| vec![Override::float("duration", d)]).unwrap_or_default();
     // The two variants side by side: each optimiser is sequential, so they share the cores.
-    let with_payload: Option<Vec<(String, String)>> = f.payload.as_ref().map(|p| base.iter().cloned().chain([p.overrides()]).collect());
+    let with_payload: Option<Vec<Override>> = f.payload.as_ref().map(|p| base.iter().cloned().chain([p.overrides()]).collect());
     let (v0, v1) = rayon::join(
         || variant(&f, study, &bpath, &upath, &base, &|m: &str| log(&format!("{m} (no payload)"))),
         || with_payload.as_ref().map(|o| variant(&f, study, &bpath, &upath, o, &|m: &str| log(&format!("{m} (payload)")))),
