@@ -9,7 +9,8 @@
 //! - [`algorithms`]: kinematics, RNEA (Eq 27), mass matrix (unit-vector Eq 28-30 and CRBA), ABA,
 //!   energies, and the braced motor dynamics of Eq (20)-(25) ([`algorithms::constrained`]).
 //! - [`contact`]: surfaces, contact laws (the paper's, unilateral Coulomb) and modes.
-//! - [`control`], [`ik`], [`trajectory`]: the PD voltage law of Eq (31), the IK of Eq (34), paths.
+//! - [`control`], [`ik`], [`trajectory`]: the PD voltage law of Eq (31), the IK of Eq (34), paths;
+//!   [`dls`] (damped least squares of a point) and [`redundant_ik`] under the IK.
 //! - [`sim`]: state, RK4 and Dormand-Prince with events, impacts, projection, the recorder; the
 //!   state and every recorded quantity typed once in [`sim::quantity`].
 //! - [`metrics`], [`study`]: summaries (Eq 33, 35-39), scenarios, sweeps and optimisation.
@@ -20,6 +21,7 @@
 
 pub mod algorithms;
 pub mod contact;
+pub mod dls;
 pub mod control;
 pub mod error;
 pub mod fields;

@@ -32,7 +32,7 @@
 //! tolerance. Allocates nothing after construction.
 
 use crate::algorithms::kinematics::{forward_kinematics, point_jacobian, point_position};
-use crate::ik::IkError;
+use crate::dls::IkError;
 use crate::linalg::{lu_factor, lu_solve};
 use crate::model::{Data, JointKind, Model};
 use crate::spatial::{Mat3, Vec3};
@@ -316,7 +316,7 @@ impl RedundantIk {
             // A cold or far start: bring the hand to the target first (Levenberg-Marquardt on the
             // task alone, robust out of reach), take the multiplier that best balances the
             // posture there, and run Newton again.
-            let _ = crate::ik::dls(model, data, q, self.free.clone(), self.body, &self.point, x, 1e-3, 100, 1e-12);
+            let _ = crate::dls::dls(model, data, q, self.free.clone(), self.body, &self.point, x, 1e-3, 100, 1e-12);
             ev = self.eval(model, data, q, rest, x, &Vec3::zeros());
             y = self.multiplier_estimate(data, &ev);
             ev = self.eval(model, data, q, rest, x, &y);
