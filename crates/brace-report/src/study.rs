@@ -30,6 +30,7 @@ use crate::paper::doc::{Cell, Doc, Fmt, Section, Table};
 use crate::plot::{bar_chart, heat_map, line_chart, multi_panel, xy_chart, Marker, Panel, Series, Style};
 use crate::{Error, Result};
 use brace::study::optimize::{grid_per_axis, minimize_with_grid, Objective};
+use brace::sim::quantity::{Axis, ContactQuantity, Quantity};
 use brace::study::scenario::{Override, Robots, ScenarioDoc};
 use brace::study::{run, RunOutput, Scenario};
 use rayon::prelude::*;
@@ -236,16 +237,21 @@ pub fn read(path: &Path) -> Result<StudyFile> {
     Ok(f)
 }
 
-/// A recorded column.
-fn col(out: &RunOutput, name: &str) -> Vec<f64> {
-    out.recorder.column(name).unwrap_or_default()
+/// A recorded series (empty if not recorded).
+fn col(out: &RunOutput, q: Quantity) -> Vec<f64> {
+    out.recorder.series(q)
+}
+
+/// The recorded world coordinate `axis` of the named point.
+fn point(out: &RunOutput, name: &str, axis: Axis) -> Vec<f64> {
+    out.recorder.point_series(name, axis)
 }
 
 /// The pen's distance in 3D from its desired point at every recorded row: the recorded hand
 /// position against the path's target at the row's time. Returns `(t, |r - r_d|)`.
 pub fn pen_error_3d(out: &RunOutput, s: &Scenario) -> (Vec<f64>, Vec<f64>) {
     let hand = &s.file.controller.hand;
-    let (t, x, y, z) = (col(out, "t"), col(out, &format!("{hand}_x")), col(out, &format!("{hand}_y")), col(out, &format!("{hand}_z")));
+    let (t, x, y, z) = (col(out, Quantity::Time), point(out, hand, Axis::X), point(out, hand, Axis::Y), point(out, hand, Axis::Z));
     let n = t.len().min(x.len()).min(y.len()).min(z.len());
     let e = (0..n).map(|r| (brace::spatial::Vec3::new(x[r], y[r], z[r]) - s.file.path.sample(t[r]).pos).norm()).collect();
     (t[..n].to_vec(), e)
@@ -265,7 +271,7 @@ pub fn pen_error_stats(t: &[f64], e: &[f64]) -> (f64, f64) {
 /// The friction cone usage |f_t| / (mu f_n) of the first contact at every row (NaN when open).
 fn cone_usage(out: &RunOutput, s: &Scenario) -> Vec<f64> {
     let Some(c) = s.contacts.first() else { return vec![] };
-    let (fnv, ftv) = (col(out, &format!("{}_fn", c.name)), col(out, &format!("{}_ft", c.name)));
+    let (fnv, ftv) = (out.recorder.contact_series(&c.name, ContactQuantity::Fn), out.recorder.contact_series(&c.name, ContactQuantity::Ft));
     fnv.iter().zip(&ftv).map(|(n, t)| if c.mu * n > 0.0 { t.abs() / (c.mu * n) } else { f64::NAN }).collect()
 }
 
@@ -558,11 +564,11 @@ pub fn write(study: &Path, out: &Path, log: &(dyn Fn(&str) + Sync)) -> Result<Va
 fn figures(fig: &Path, v0: &Variant, v1: Option<&Variant>) -> Result<()> {
     let (sb, rb, su, ru) = (&v0.sb, &v0.rb, &v0.su, &v0.ru);
     let hand = &sb.file.controller.hand;
-    let t = col(rb, "t");
+    let t = col(rb, Quantity::Time);
     let target: Vec<brace::spatial::Vec3> = t.iter().map(|&t| sb.file.path.sample(t).pos).collect();
     let (tx, ty, tz): (Vec<f64>, Vec<f64>, Vec<f64>) = (target.iter().map(|p| p.x).collect(), target.iter().map(|p| p.y).collect(), target.iter().map(|p| p.z).collect());
-    let h = |r: &RunOutput, a: &str| col(r, &format!("{hand}_{a}"));
-    let (bx, by, bz, ux, uy, uz) = (h(rb, "x"), h(rb, "y"), h(rb, "z"), h(ru, "x"), h(ru, "y"), h(ru, "z"));
+    let h = |r: &RunOutput, a: Axis| point(r, hand, a);
+    let (bx, by, bz, ux, uy, uz) = (h(rb, Axis::X), h(rb, Axis::Y), h(rb, Axis::Z), h(ru, Axis::X), h(ru, Axis::Y), h(ru, Axis::Z));
     for (stem, title, yl, ty_, byv, uyv) in [("top", "hand path, top view (x, y)", "y (m)", &ty, &by, &uy), ("side", "hand path, side view (x, z)", "z (m)", &tz, &bz, &uz)] {
         xy_chart(
             &fig.join(stem),
@@ -577,7 +583,7 @@ fn figures(fig: &Path, v0: &Variant, v1: Option<&Variant>) -> Result<()> {
     line_chart(&fig.join("errors"), "pen error |r - r_d| in 3D", "t (s)", "error (m)", &[Series::new("braced", &tb, &ebv), Series::new("unbraced", &tu, &euv)])?;
     let n = sb.model.nv();
     let names: Vec<String> = (1..=n).map(|k| format!("joint {k}")).collect();
-    let cur = |r: &RunOutput| -> Vec<Vec<f64>> { (1..=n).map(|k| col(r, &format!("i{k}"))).collect() };
+    let cur = |r: &RunOutput| -> Vec<Vec<f64>> { (0..n).map(|k| col(r, Quantity::Current(k))).collect() };
     let (cb, cu) = (cur(rb), cur(ru));
     multi_panel(
         &fig.join("currents"),
@@ -588,7 +594,7 @@ fn figures(fig: &Path, v0: &Variant, v1: Option<&Variant>) -> Result<()> {
         ],
     )?;
     if let Some(c) = sb.contacts.first() {
-        let (fnv, ftv) = (col(rb, &format!("{}_fn", c.name)), col(rb, &format!("{}_ft", c.name)));
+        let (fnv, ftv) = (rb.recorder.contact_series(&c.name, ContactQuantity::Fn), rb.recorder.contact_series(&c.name, ContactQuantity::Ft));
         let usage = cone_usage(rb, sb);
         multi_panel(
             &fig.join("contact"),

@@ -6,6 +6,7 @@
 use crate::plot::{animation_panels, AnimPanel, ArmPose, Frame, Scene};
 use crate::Result;
 use brace::algorithms::{forward_kinematics, point_position};
+use brace::sim::quantity::{ContactQuantity, Quantity};
 use brace::spatial::Vec3;
 use brace::study::{RunOutput, Scenario};
 use brace::Data;
@@ -37,11 +38,10 @@ impl Projection {
 /// the hand point last, in world coordinates.
 fn stick(s: &Scenario, r: &RunOutput, data: &mut Data, row: usize) -> Vec<Vec3> {
     let n = s.model.nv();
-    let w = r.recorder.columns.len();
     let mut q = s.q0.clone();
     for k in 0..n {
-        if let Some(c) = r.recorder.column_index(&format!("q{}", k + 1)) {
-            q[k] = r.recorder.data[row * w + c];
+        if r.recorder.index(Quantity::Q(k)).is_some() {
+            q[k] = r.recorder.value(row, Quantity::Q(k));
         }
     }
     forward_kinematics(&s.model, data, &q);
@@ -60,14 +60,15 @@ fn row_of(k: usize, frames: usize, rows: usize) -> usize {
 pub fn write(fig: &Path, sb: &Scenario, rb: &RunOutput) -> Result<()> {
     let rows = rb.recorder.len();
     let frames_n = FRAMES.min(rows);
-    let t = rb.recorder.column("t").unwrap_or_default();
+    let t = rb.recorder.series(Quantity::Time);
     let mut db = Data::new(&sb.model);
     let contact = sb.contacts.first();
     let usage = |row: usize| -> Option<(Vec3, f64)> {
         let c = contact?;
-        let g = |k: &str| rb.recorder.column_index(&format!("{}_{k}", c.name)).map(|i| rb.recorder.data[row * rb.recorder.columns.len() + i]);
-        let p = Vec3::new(g("contact_x")?, g("contact_y")?, g("contact_z")?);
-        let (fnv, ftv) = (g("fn")?, g("ft")?);
+        let k = rb.recorder.contact(&c.name)?;
+        let g = |cq: ContactQuantity| rb.recorder.index(Quantity::Contact(k, cq)).map(|_| rb.recorder.value(row, Quantity::Contact(k, cq)));
+        let p = Vec3::new(g(ContactQuantity::X)?, g(ContactQuantity::Y)?, g(ContactQuantity::Z)?);
+        let (fnv, ftv) = (g(ContactQuantity::Fn)?, g(ContactQuantity::Ft)?);
         Some((p, if c.mu * fnv > 0.0 { ftv.abs() / (c.mu * fnv) } else { f64::NAN }))
     };
     let poses: Vec<(f64, Vec<Vec3>, Option<(Vec3, f64)>)> = (0..frames_n)
