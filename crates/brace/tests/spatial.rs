@@ -126,3 +126,33 @@ fn efficiency_is_undefined_without_net_electrical_energy() {
     assert!(ru.summary.energy.electrical_sum > 0.0);
     assert_eq!(ru.summary.energy.efficiency, ru.summary.energy.work_sum / ru.summary.energy.electrical_sum);
 }
+
+/// Issue 12: adaptive and fixed-step runs of the shipped 3D study agree. The UR5 writing "Hi" with
+/// its forearm braced, as shipped (Dormand-Prince, rtol 1e-7), against RK4 at 1 ms and 0.5 ms: the
+/// RK4 runs converge towards the adaptive one as the step halves, and at 0.5 ms the energies
+/// agree within 1e-6 J (5e-8 of the 20.2 J that bracing saves; the shipped rtol alone moves copper
+/// loss by 4e-8 J against rtol 1e-9), the normal force within 1e-6 relative and the 3D pen error
+/// within 1e-9 m.
+#[test]
+fn adaptive_and_fixed_step_runs_of_the_3d_study_agree() {
+    let file = "scenarios/spatial/ur5-writing-braced.toml";
+    let figures = |o: &[(&str, &str)]| {
+        let s = load(file, o);
+        let sum = run(&s).unwrap_or_else(|e| panic!("{e}")).summary;
+        let c = sum.contact.as_ref().expect("the forearm is braced");
+        let pen = sum.tracking.spatial.as_ref().expect("a spatial task has its 3D error");
+        [sum.energy.electrical_sum, sum.energy.copper_loss, sum.energy.work_sum, c.fn_mean, pen.rms, pen.max]
+    };
+    let adaptive = figures(&[]);
+    let rk4_1ms = figures(&[("integrator", "{ method = \"rk4\", step = 1e-3 }")]);
+    let rk4_half = figures(&[("integrator", "{ method = \"rk4\", step = 5e-4 }")]);
+    eprintln!("adaptive {adaptive:?}\nrk4 1 ms {rk4_1ms:?}\nrk4 0.5 ms {rk4_half:?}");
+    let names = ["electrical energy", "copper loss", "work", "mean f_n", "pen rms", "pen max"];
+    // Energies (J), the force relative, pen errors (m).
+    let tol = [1e-6, 1e-6, 1e-6, 1e-6 * adaptive[3], 1e-9, 1e-9];
+    for k in 0..6 {
+        let (d1, d2) = ((rk4_1ms[k] - adaptive[k]).abs(), (rk4_half[k] - adaptive[k]).abs());
+        assert!(d2 <= tol[k], "{}: RK4 0.5 ms {} against adaptive {} (tolerance {})", names[k], rk4_half[k], adaptive[k], tol[k]);
+        assert!(d2 <= d1 || d2 <= 0.1 * tol[k], "{}: halving the RK4 step moved it away from the adaptive run ({d1:e} -> {d2:e})", names[k]);
+    }
+}
