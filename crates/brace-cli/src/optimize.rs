@@ -17,7 +17,7 @@ pub struct Args {
     /// KEY=LO..HI (repeat for several variables).
     #[arg(long = "vary", value_name = "KEY=LO..HI", required = true)]
     vary: Vec<String>,
-    /// efficiency (maximised), electrical_energy, rms_error (minimised), or W1*NAME+W2*NAME.
+    /// efficiency (maximised), electrical_energy, copper_loss, rms_error (minimised), or W1*NAME+W2*NAME.
     #[arg(long, default_value = "efficiency")]
     objective: String,
     /// Fixed overrides (KEY=VALUE).

@@ -668,7 +668,7 @@ fn sweep<'py>(py: Python<'py>, scenario: PyRef<'py, Scenario>, axes: &Bound<'py,
 /// `brace optimize --vary KEY=LO..HI --objective OBJ --json` does: a parallel grid of `grid`
 /// points per variable, then Brent (one variable) or Nelder-Mead, to `tol` relative to the
 /// range; GIL released. `objective`: "efficiency" (maximised), "electrical_energy",
-/// "rms_error" (minimised) or a weighted sum like "100*rms_error+0.01*electrical_energy".
+/// "copper_loss", "rms_error" (minimised) or a weighted sum like "100*rms_error+0.01*electrical_energy".
 /// `pareto=True` (one variable) adds `pareto` and `pareto_sweep` from a sweep of
 /// `pareto_points`. Returns the same dict as the CLI's JSON. ValueError for a bad key, range,
 /// objective or a bound the scenario cannot reach; RuntimeError when a simulation fails.

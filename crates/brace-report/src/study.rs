@@ -132,43 +132,6 @@ fn tol() -> f64 {
     1e-4
 }
 
-/// What the study's optimisers minimise: `copper_loss` (J, the heat in the windings: unlike the
-/// electrical energy it counts no regeneration as a gain), or any objective of `brace optimize`.
-#[derive(Clone, Debug)]
-pub enum Goal {
-    CopperLoss,
-    Of(Objective),
-}
-
-impl Goal {
-    pub fn parse(s: &str) -> std::result::Result<Goal, String> {
-        if s.trim() == "copper_loss" {
-            return Ok(Goal::CopperLoss);
-        }
-        Objective::parse(s).map(Goal::Of).map_err(|e| format!("{e} (a study also takes copper_loss)"))
-    }
-    pub fn name(&self) -> String {
-        match self {
-            Goal::CopperLoss => "copper_loss".into(),
-            Goal::Of(o) => o.name(),
-        }
-    }
-    /// What is minimised.
-    pub fn cost(&self, s: &brace::study::Summary) -> f64 {
-        match self {
-            Goal::CopperLoss => s.energy.copper_loss,
-            Goal::Of(o) => o.cost(s),
-        }
-    }
-    /// The objective in its own sign (an efficiency is positive).
-    pub fn value(&self, s: &brace::study::Summary) -> f64 {
-        match self {
-            Goal::CopperLoss => s.energy.copper_loss,
-            Goal::Of(o) => o.value(s),
-        }
-    }
-}
-
 /// The cost given to a place the arm cannot take (so the optimisers pass over it).
 const UNREACHABLE: f64 = 1e30;
 
@@ -218,7 +181,7 @@ pub fn read(path: &Path) -> Result<StudyFile> {
         return Err(bad(path, format!("duration = {d} must be positive (s)")));
     }
     if let Some(o) = &f.optimize {
-        Goal::parse(&o.objective).map_err(|e| bad(path, format!("optimize.objective: {e}")))?;
+        Objective::parse(&o.objective).map_err(|e| bad(path, format!("optimize.objective: {e}")))?;
     }
     if let Some(a) = &f.along {
         let r = a.range;
@@ -336,7 +299,7 @@ fn run_at(bpath: &Source, o: &[Override]) -> std::result::Result<(Scenario, RunO
 /// arm cannot take costs [`UNREACHABLE`]. The optimum's run is returned with it.
 #[allow(clippy::type_complexity)]
 fn best_place(
-    bpath: &Source, goal: &Goal, bounds: &[(f64, f64)], grid: usize, tol: f64, costs: Option<Vec<f64>>, overrides: &(dyn Fn(&[f64]) -> Vec<Override> + Sync),
+    bpath: &Source, goal: &Objective, bounds: &[(f64, f64)], grid: usize, tol: f64, costs: Option<Vec<f64>>, overrides: &(dyn Fn(&[f64]) -> Vec<Override> + Sync),
 ) -> std::result::Result<(Vec<f64>, usize, String, Scenario, RunOutput), String> {
     let cost = |x: &[f64]| -> std::result::Result<f64, brace::study::optimize::OptimizeError> { Ok(run_at(bpath, &overrides(x)).map(|(_, r)| goal.cost(&r.summary)).unwrap_or(UNREACHABLE)) };
     let m = minimize_with_grid(&cost, bounds, grid, tol, costs).map_err(|e| e.to_string())?;
@@ -350,7 +313,7 @@ fn best_place(
 /// The findings of a place found by [`best_place`]: its run's numbers, where it is (`keys` name
 /// the coordinates) and how it was found.
 #[allow(clippy::type_complexity)]
-fn place_json(o: &Option<std::result::Result<(Vec<f64>, usize, String, Scenario, RunOutput), String>>, keys: &[&str], goal: &Goal) -> Value {
+fn place_json(o: &Option<std::result::Result<(Vec<f64>, usize, String, Scenario, RunOutput), String>>, keys: &[&str], goal: &Objective) -> Value {
     match o {
         None => Value::Null,
         Some(Err(e)) => json!({"error": e}),
@@ -398,7 +361,7 @@ fn variant(f: &StudyFile, study: &Path, bpath: &Source, upath: &Source, base: &[
     let sim = |s: &Scenario| run(s).map_err(|e| Error::Library(format!("{}: {e}", s.source)));
     let (rb, ru) = rayon::join(|| sim(&sb), || sim(&su));
     let (rb, ru) = (rb?, ru?);
-    let objective = Goal::parse(f.optimize.as_ref().map(|o| o.objective.as_str()).unwrap_or("electrical_energy")).map_err(|e| bad(study, e))?;
+    let objective = Objective::parse(f.optimize.as_ref().map(|o| o.objective.as_str()).unwrap_or("electrical_energy")).map_err(|e| bad(study, e.to_string()))?;
 
     // The map over brace.at.
     let (us, vs) = (nodes(f.map.u, f.map.points), nodes(f.map.v, f.map.points));

@@ -156,3 +156,25 @@ fn adaptive_and_fixed_step_runs_of_the_3d_study_agree() {
         assert!(d2 <= d1 || d2 <= 0.1 * tol[k], "{}: halving the RK4 step moved it away from the adaptive run ({d1:e} -> {d2:e})", names[k]);
     }
 }
+
+/// `copper_loss` as an objective of the optimiser (the study's, and `brace optimize`'s): its cost is
+/// the summary's copper loss, the same from a sweep row's flat metrics, and in a weighted sum.
+#[test]
+fn copper_loss_is_an_objective_with_the_same_cost_from_a_summary_and_a_sweep_row() {
+    use brace::study::optimize::Objective;
+    use brace::study::sweep::{flat_metrics, Row};
+    let s = load("scenarios/spatial/ur5-writing-braced.toml", &[("duration", "0.5")]);
+    let sum = run(&s).unwrap_or_else(|e| panic!("{e}")).summary;
+    let o = Objective::parse("copper_loss").unwrap();
+    assert_eq!(o, Objective::CopperLoss);
+    assert_eq!(o.name(), "copper_loss");
+    assert!(!o.maximises());
+    assert!(sum.energy.copper_loss > 0.0);
+    assert_eq!(o.cost(&sum), sum.energy.copper_loss);
+    assert_eq!(o.value(&sum), sum.energy.copper_loss);
+    let row = Row { index: 0, params: vec![], metrics: flat_metrics(&sum), pid: 0 };
+    assert_eq!(o.cost_of_row(&row), o.cost(&sum));
+    let w = Objective::parse("2*copper_loss+1*electrical_energy").unwrap();
+    assert_eq!(w.cost(&sum), 2.0 * sum.energy.copper_loss + sum.energy.electrical_sum);
+    assert_eq!(w.cost_of_row(&row), w.cost(&sum));
+}

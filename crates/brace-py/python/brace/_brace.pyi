@@ -147,7 +147,7 @@ def optimize(
 
     Grid of `grid` points per variable in parallel, then Brent (one variable) or Nelder-Mead, to
     tol relative to the range; GIL released. objective: "efficiency" (maximised),
-    "electrical_energy", "rms_error" or a weighted sum "100*rms_error+0.01*electrical_energy".
+    "electrical_energy", "copper_loss", "rms_error" or a weighted sum "100*rms_error+0.01*electrical_energy".
     Returns {optimum, value, objective, evaluations, method, trace, metrics} and, with
     pareto=True (one variable), pareto and pareto_sweep. ValueError for a bad key, range,
     objective or unreachable bound; RuntimeError if a simulation fails.

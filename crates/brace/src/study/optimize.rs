@@ -96,6 +96,9 @@ pub enum Objective {
     Efficiency,
     /// E_sum of Eq (38) (J), minimised.
     ElectricalEnergy,
+    /// The motors' copper loss, the integral of R i^2 (J), minimised: the energy bracing saves
+    /// where regeneration makes E_sum meaningless (a spatial arm whose wrists return energy).
+    CopperLoss,
     /// sqrt(rms(e_x)^2 + rms(e_y)^2) (m), minimised.
     RmsError,
     /// Sum of weight * cost of the terms, minimised.
@@ -103,7 +106,7 @@ pub enum Objective {
 }
 
 impl Objective {
-    /// `efficiency`, `electrical_energy`, `rms_error`, or a weighted sum such as
+    /// `efficiency`, `electrical_energy`, `copper_loss`, `rms_error`, or a weighted sum such as
     /// `0.5*rms_error+0.01*electrical_energy` (efficiency enters a sum as -eta).
     pub fn parse(s: &str) -> Result<Objective, OptimizeError> {
         Objective::parse_text(s).map_err(OptimizeError::Spec)
@@ -113,8 +116,9 @@ impl Objective {
         let one = |t: &str| match t.trim() {
             "efficiency" => Ok(Objective::Efficiency),
             "electrical_energy" => Ok(Objective::ElectricalEnergy),
+            "copper_loss" => Ok(Objective::CopperLoss),
             "rms_error" => Ok(Objective::RmsError),
-            other => Err(format!("unknown objective `{other}`: use efficiency, electrical_energy, rms_error or a weighted sum like 100*rms_error+0.01*electrical_energy")),
+            other => Err(format!("unknown objective `{other}`: use efficiency, electrical_energy, copper_loss, rms_error or a weighted sum like 100*rms_error+0.01*electrical_energy")),
         };
         if !s.contains('*') && !s.contains('+') {
             return one(s);
@@ -136,6 +140,7 @@ impl Objective {
         match self {
             Objective::Efficiency => "efficiency".into(),
             Objective::ElectricalEnergy => "electrical_energy".into(),
+            Objective::CopperLoss => "copper_loss".into(),
             Objective::RmsError => "rms_error".into(),
             Objective::Weighted(t) => t.iter().map(|(w, o)| format!("{w}*{}", o.name())).collect::<Vec<_>>().join("+"),
         }
@@ -146,6 +151,7 @@ impl Objective {
         match self {
             Objective::Efficiency => s.energy.efficiency,
             Objective::ElectricalEnergy => s.energy.electrical_sum,
+            Objective::CopperLoss => s.energy.copper_loss,
             Objective::RmsError => s.tracking.rms(),
             Objective::Weighted(_) => self.cost(s),
         }
@@ -165,6 +171,7 @@ impl Objective {
         match self {
             Objective::Efficiency => efficiency_cost(r.metric("energy.efficiency")),
             Objective::ElectricalEnergy => r.metric("energy.electrical_sum"),
+            Objective::CopperLoss => r.metric("energy.copper_loss"),
             Objective::RmsError => r.metric("tracking.rms"),
             Objective::Weighted(t) => t.iter().map(|(w, o)| w * o.cost_of_row(r)).sum(),
         }
