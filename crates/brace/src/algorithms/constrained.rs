@@ -179,9 +179,6 @@ pub struct ConstrainedData {
     kkt: DMatrix<f64>,
     kkt_rhs: DVector<f64>,
     perm: Vec<usize>,
-    /// The bodies' ancestor lists on a tree that is not a chain: the reduced solve factors
-    /// `M + J_m` over the tree's sparsity ([`super::tree_ldlt`]). None on a chain (dense `M`).
-    tree: Option<Ancestors>,
 }
 
 impl ConstrainedData {
@@ -217,7 +214,6 @@ impl ConstrainedData {
             kkt: DMatrix::zeros(big, big),
             kkt_rhs: DVector::zeros(big),
             perm: vec![0; big],
-            tree: (!model.is_chain()).then(|| Ancestors::new(&model.parents)),
         }
     }
 
@@ -306,7 +302,7 @@ pub fn constrained_dynamics_from_kinematics(
     assemble_contacts(model, data, cd, contacts, modes, opts.baumgarte, false);
     match opts.solver {
         Solver::Augmented => solve_augmented(model, cd, qd, i, u, opts)?,
-        Solver::Reduced => solve_reduced(n, cd)?,
+        Solver::Reduced => solve_reduced(n, model.structure.ancestors.as_ref(), cd)?,
     }
     contact_forces(cd, contacts, modes);
     contact_accelerations(cd);
@@ -383,7 +379,7 @@ fn correction(
     for r in 0..cd.m {
         cd.gamma[r] = -if level == Level::Velocity { cd.row_rate[r] } else { cd.row_error[r] };
     }
-    solve_reduced(model.nv(), cd)
+    solve_reduced(model.nv(), model.structure.ancestors.as_ref(), cd)
 }
 
 /// `M + J_m` by CRBA into `data.mass` over the kinematics in `data`.
@@ -556,13 +552,12 @@ fn contact_accelerations(cd: &mut ConstrainedData) {
     }
 }
 
-/// The reduced solve; on a tree that is not a chain (`cd.tree`) `M + J_m` is factored over the
-/// tree's sparsity instead of densely.
-fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError> {
+/// The reduced solve; on a tree that is not a chain (`ancestors`, the model's) `M + J_m` is
+/// factored over the tree's sparsity instead of densely.
+fn solve_reduced(n: usize, ancestors: Option<&Ancestors>, cd: &mut ConstrainedData) -> Result<(), DynamicsError> {
     let m = cd.m;
     cd.chol.copy_from(&cd.mass);
-    let parents = cd.tree.as_ref();
-    match parents {
+    match ancestors {
         Some(p) => tree_ldlt_factor(&mut cd.chol, n, p),
         None => ldlt_factor(&mut cd.chol, n),
     }
@@ -577,13 +572,13 @@ fn solve_reduced(n: usize, cd: &mut ConstrainedData) -> Result<(), DynamicsError
     let y = cd.y.as_mut_slice();
     let (first, rest) = y.split_at_mut(ld.min(y.len()));
     let first = if m > 0 { &mut first[..n] } else { &mut [] };
-    match parents {
+    match ancestors {
         Some(p) => tree_ldlt_solve_pair(&cd.chol, n, p, cd.qdd.as_mut_slice(), first),
         None => ldlt_solve_pair(&cd.chol, n, cd.qdd.as_mut_slice(), first),
     }
     for r in 1..m {
         let col = &mut rest[(r - 1) * ld..(r - 1) * ld + n];
-        match parents {
+        match ancestors {
             Some(p) => tree_ldlt_solve(&cd.chol, n, p, col),
             None => ldlt_solve(&cd.chol, n, col),
         }

@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 /// The ancestors of every body, parent first, in one flat list: the factor's and the solves'
 /// inner loops run over a contiguous slice instead of chasing the parent array (each step of which
 /// waits on the previous load). Built once per model.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Ancestors {
     start: Vec<usize>,
     list: Vec<usize>,

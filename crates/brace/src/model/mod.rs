@@ -316,17 +316,22 @@ pub(crate) struct Structure {
     /// Where a subspace is `sign * e_k` (a joint along a coordinate axis): `(k, sign)`, `k` in
     /// 0..6 over `(w, v)`. Then `S . f` is one coordinate of `f`.
     pub s_single: Vec<Option<(usize, f64)>>,
+    /// Each body's ancestors on a tree that is not a chain, for the tree-sparse factor of `M`
+    /// ([`crate::algorithms::tree_ldlt`]); None on a chain (dense `M`).
+    pub ancestors: Option<crate::algorithms::tree_ldlt::Ancestors>,
 }
 
 impl Structure {
     fn of(joints: &[Joint], parents: &[Option<usize>]) -> Structure {
+        let chain = parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1));
         Structure {
-            chain: parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1)),
+            chain,
             placement_is_translation: joints.iter().map(|j| j.placement.e == Mat3::identity()).collect(),
             crba_in_world: joints.iter().any(|j| j.placement.e != Mat3::identity() || j.joint_transform(0.0).kind == RotKind::General),
             planar: joints.iter().all(is_planar_joint),
             s: joints.iter().map(|j| j.subspace()).collect(),
             s_single: joints.iter().map(|j| single_coordinate(&j.subspace())).collect(),
+            ancestors: (!chain).then(|| crate::algorithms::tree_ldlt::Ancestors::new(parents)),
         }
     }
 }
