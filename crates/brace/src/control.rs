@@ -38,6 +38,10 @@ pub trait Controller {
     fn status(&self) -> ControlStatus {
         ControlStatus::default()
     }
+
+    /// Called at the start of every run, before its first evaluation: forget what an earlier
+    /// run left cached (its fields, such as a path, may have changed since).
+    fn reset(&mut self) {}
 }
 
 /// Constant inputs.
@@ -86,7 +90,7 @@ pub struct PdVoltage {
     desired: crate::ik::DesiredJoints,
     limits: DVector<f64>,
     /// The target of the last `input`, so `hand_target` at that time does not sample again.
-    last_target: (f64, Vec3),
+    last_target: (f64, crate::trajectory::PathPoint),
 }
 
 impl PdVoltage {
@@ -110,7 +114,7 @@ impl PdVoltage {
             data: crate::model::Data::new(model),
             desired: crate::ik::DesiredJoints::new(n),
             limits,
-            last_target: (f64::NAN, Vec3::zeros()),
+            last_target: (f64::NAN, crate::trajectory::PathPoint::default()),
         }
     }
 
@@ -139,8 +143,9 @@ impl PdVoltage {
     /// Eq (31)/(34) at `t`, from `kin` when given and the IK can use it.
     #[allow(clippy::too_many_arguments)]
     fn input_at(&mut self, model: &Model, t: f64, q: &DVector<f64>, qd: &DVector<f64>, kin: Option<&crate::model::Data>, u: &mut DVector<f64>) {
-        let target = self.path.sample(t);
-        self.last_target = (t, target.pos);
+        // RK4's two middle stages share their time, as does a step's end with the next start.
+        let target = if self.last_target.0 == t { self.last_target.1 } else { self.path.sample(t) };
+        self.last_target = (t, target);
         let from_kin = match (self.reading, kin) {
             (Eq34Reading::Measured, Some(kin)) => self.ik.desired_from_kinematics(model, kin, &target, &mut self.desired),
             _ => None,
@@ -172,7 +177,11 @@ impl Controller for PdVoltage {
     }
 
     fn hand_target(&self, t: f64) -> Option<Vec3> {
-        Some(if self.last_target.0 == t { self.last_target.1 } else { self.path.sample(t).pos })
+        Some(if self.last_target.0 == t { self.last_target.1.pos } else { self.path.sample(t).pos })
+    }
+
+    fn reset(&mut self) {
+        self.last_target.0 = f64::NAN;
     }
 
     fn status(&self) -> ControlStatus {

@@ -197,12 +197,22 @@ fn ldlt_solve_n(l: &[f64], ld: usize, n: usize, b: &mut [f64], c: &mut [f64]) {
     }
 }
 
+/// [`ldlt_factor_n`] of a matrix of known size: when the storage is exactly `N x N` every
+/// index is a constant (no bounds checks left); the same operations in the same order.
 fn ldlt_factor_fixed<const N: usize>(a: &mut [f64], ld: usize) -> Result<(), usize> {
-    ldlt_factor_n(a, ld, N)
+    if ld != N || a.len() != N * N {
+        return ldlt_factor_n(a, ld, N);
+    }
+    ldlt_factor_n(&mut a[..N * N], N, N)
 }
 
+/// [`ldlt_solve_n`] of a factor of known size (see [`ldlt_factor_fixed`]).
 fn ldlt_solve_fixed<const N: usize>(l: &[f64], ld: usize, b: &mut [f64], c: &mut [f64]) {
-    ldlt_solve_n(l, ld, N, b, c)
+    if ld != N || l.len() != N * N || b.len() < N || !(c.is_empty() || c.len() >= N) {
+        return ldlt_solve_n(l, ld, N, b, c);
+    }
+    let (b, c) = (&mut b[..N], if c.is_empty() { c } else { &mut c[..N] });
+    ldlt_solve_n(&l[..N * N], N, N, b, c)
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! `r`, the position of B's origin in A-coordinates (Featherstone's `X = rot(E) xlt(r)`).
 
 pub(crate) mod planar;
+pub mod trig;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -498,7 +499,7 @@ pub fn skew(a: &Vec3) -> Mat3 {
 /// Rotation matrix of a unit `axis` by `angle` (Rodrigues): columns are the rotated frame's axes.
 #[inline]
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = trig::sin_cos(angle);
     let k = skew(axis);
     Mat3::identity() + k * s + k * k * (1.0 - c)
 }

@@ -267,7 +267,7 @@ pub fn constrained_dynamics_from_kinematics(
         MassMethod::UnitVector => mass_matrix_unit_vector(model, data, q, MotorInertia::Include),
         MassMethod::Crba => mass_from_kinematics(model, data),
     }
-    cd.mass.copy_from(&data.mass);
+    cd.mass.as_mut_slice().copy_from_slice(data.mass.as_slice());
     bias_from_kinematics(model, data, &mut cd.bias);
 
     // Motor side: effective current, current rate, link-side input torque.
@@ -373,7 +373,7 @@ fn correction(
 ) -> Result<(), DynamicsError> {
     update_kinematics(model, data, q, qd);
     mass_from_kinematics(model, data);
-    cd.mass.copy_from(&data.mass);
+    cd.mass.as_mut_slice().copy_from_slice(data.mass.as_slice());
     assemble_contacts(model, data, cd, contacts, modes, 0.0, frictionless);
     cd.rhs.fill(0.0);
     for r in 0..cd.m {
@@ -431,16 +431,19 @@ fn assemble_contacts(
         if !mode.is_closed() {
             continue;
         }
-        let jac = &cd.jacobians[c];
+        let jac = &cd.jacobians[c].as_slice()[..3 * n];
         let curvature = contact.surface.curvature(&r, &v) / gnorm;
         let row = cd.m;
         let (gap, gap_rate) = (st.gap, st.gap_rate);
         let friction_dir = if frictionless { Vec3::zeros() } else { friction_direction(st, contact, mode) };
         let col_dir = nrm - friction_dir * contact.mu;
+        // Row `row` of `rows` (column-major, `mmax` rows) and column `row` of `cols` (n rows).
+        let ldr = cd.rows.nrows();
+        let (rows, cols) = (cd.rows.as_mut_slice(), &mut cd.cols.as_mut_slice()[row * n..(row + 1) * n]);
         for k in 0..n {
-            let jk = jac.column(k);
-            cd.rows[(row, k)] = nrm.dot(&jk);
-            cd.cols[(k, row)] = col_dir.dot(&jk);
+            let jk = Vec3::new(jac[3 * k], jac[3 * k + 1], jac[3 * k + 2]);
+            rows[k * ldr + row] = nrm.dot(&jk);
+            cols[k] = col_dir.dot(&jk);
         }
         // Eq (21), normalised by |dC/dr| as Eq (1), with Baumgarte's terms.
         cd.gamma[row] = -nrm.dot(&ab) - curvature - 2.0 * w * gap_rate - w * w * gap;
@@ -547,8 +550,19 @@ fn contact_forces(cd: &mut ConstrainedData, contacts: &[Contact], modes: &[Mode]
 /// World accelerations of the contact points from `cd.qdd` (gravity excluded: kinematic),
 /// `J q-ddot + J-dot q-dot` with the Jacobians of [`assemble_contacts`].
 fn contact_accelerations(cd: &mut ConstrainedData) {
+    let qdd = cd.qdd.as_slice();
     for (st, jac) in cd.contacts.iter_mut().zip(&cd.jacobians) {
-        st.acceleration = jac * &cd.qdd + st.bias_acceleration;
+        // Column by column, as a matrix-vector product sums.
+        let mut a = Vec3::zeros();
+        for (k, col) in jac.as_slice().chunks_exact(3).enumerate().take(qdd.len()) {
+            let x = qdd[k];
+            if k == 0 {
+                a = Vec3::new(col[0] * x, col[1] * x, col[2] * x);
+            } else {
+                a += Vec3::new(col[0] * x, col[1] * x, col[2] * x);
+            }
+        }
+        st.acceleration = a + st.bias_acceleration;
     }
 }
 
@@ -556,17 +570,16 @@ fn contact_accelerations(cd: &mut ConstrainedData) {
 /// factored over the tree's sparsity instead of densely.
 fn solve_reduced(n: usize, ancestors: Option<&Ancestors>, cd: &mut ConstrainedData) -> Result<(), DynamicsError> {
     let m = cd.m;
-    cd.chol.copy_from(&cd.mass);
+    cd.chol.as_mut_slice().copy_from_slice(cd.mass.as_slice());
     match ancestors {
         Some(p) => tree_ldlt_factor(&mut cd.chol, n, p),
         None => ldlt_factor(&mut cd.chol, n),
     }
     .map_err(|row| DynamicsError::MassNotPositive { row })?;
     // z = A^-1 rhs into qdd; Y = A^-1 G.
-    cd.qdd.copy_from(&cd.rhs);
-    for r in 0..m {
-        cd.y.column_mut(r).copy_from(&cd.cols.column(r));
-    }
+    cd.qdd.as_mut_slice().copy_from_slice(cd.rhs.as_slice());
+    // Y and the force columns are both n x mmax, column-major: the first m columns are contiguous.
+    cd.y.as_mut_slice()[..m * n].copy_from_slice(&cd.cols.as_slice()[..m * n]);
     // z with the first column of Y, then the other columns.
     let ld = cd.y.nrows();
     let y = cd.y.as_mut_slice();
@@ -589,17 +602,19 @@ fn solve_reduced(n: usize, ancestors: Option<&Ancestors>, cd: &mut ConstrainedDa
     if m == 1 {
         // One row: the Schur complement is a number.
         let (mut rz, mut ry) = (0.0, 0.0);
+        let (ldr, rows, y0, qdd) = (cd.rows.nrows(), cd.rows.as_slice(), &cd.y.as_slice()[..n], &cd.qdd.as_slice()[..n]);
         for k in 0..n {
-            rz += cd.rows[(0, k)] * cd.qdd[k];
-            ry += cd.rows[(0, k)] * cd.y[(k, 0)];
+            let r0k = rows[k * ldr];
+            rz += r0k * qdd[k];
+            ry += r0k * y0[k];
         }
         if !(ry.abs() > 0.0 && ry.is_finite()) {
             return Err(DynamicsError::Singular { what: format!("Schur complement on the contact rows, pivot {:.3e}", ry.abs()) });
         }
         let lambda = (cd.gamma[0] - rz) / ry;
         cd.lambda[0] = lambda;
-        for k in 0..n {
-            cd.qdd[k] += cd.y[(k, 0)] * lambda;
+        for (q, y) in cd.qdd.as_mut_slice()[..n].iter_mut().zip(&cd.y.as_slice()[..n]) {
+            *q += y * lambda;
         }
         return Ok(());
     }

@@ -121,6 +121,7 @@ pub fn point_jacobian(model: &Model, data: &mut Data, body: usize, p: &Vec3) {
 /// [`point_jacobian`] into `out` (3 x n).
 pub fn point_jacobian_into(model: &Model, data: &Data, body: usize, p: &Vec3, out: &mut Matrix3xX<f64>) {
     let x = point_position(data, body, p);
+    let out = out.as_mut_slice();
     out.fill(0.0);
     let mut next = Some(body);
     while let Some(j) = next {
@@ -130,6 +131,6 @@ pub fn point_jacobian_into(model: &Model, data: &Data, body: usize, p: &Vec3, ou
             crate::model::JointKind::Revolute => axis.cross(&(x - data.o_pos[j])),
             crate::model::JointKind::Prismatic => axis,
         };
-        out.set_column(j, &col);
+        out[3 * j..3 * j + 3].copy_from_slice(col.as_slice());
     }
 }

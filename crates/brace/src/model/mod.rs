@@ -151,13 +151,13 @@ impl Joint {
             JointKind::Revolute => {
                 let a = &self.axis;
                 let (e, kind) = if a.x == 0.0 && a.y == 0.0 {
-                    let (s, c) = (q * a.z).sin_cos();
+                    let (s, c) = crate::spatial::trig::sin_cos(q * a.z);
                     (Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0), RotKind::Z)
                 } else if a.y == 0.0 && a.z == 0.0 {
-                    let (s, c) = (q * a.x).sin_cos();
+                    let (s, c) = crate::spatial::trig::sin_cos(q * a.x);
                     (Mat3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c), RotKind::X)
                 } else if a.x == 0.0 && a.z == 0.0 {
-                    let (s, c) = (q * a.y).sin_cos();
+                    let (s, c) = crate::spatial::trig::sin_cos(q * a.y);
                     (Mat3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c), RotKind::Y)
                 } else {
                     (crate::spatial::axis_angle(a, q).transpose(), RotKind::General)

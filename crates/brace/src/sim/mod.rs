@@ -437,6 +437,7 @@ pub fn simulate<C: Controller>(
     let mut stats = RunStats { pulling_time: vec![0.0; sys.contacts.len()], ..Default::default() };
     let mut run = Runner::new(dim, sys.contacts.len());
     let mut t = 0.0;
+    sys.controller.reset();
     // Initial contact modes of the unilateral contacts.
     for c in 0..sys.contacts.len() {
         if sys.contacts[c].law == ContactLaw::Coulomb {
