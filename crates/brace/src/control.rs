@@ -132,9 +132,12 @@ impl PdVoltage {
             u.fill(f64::NAN);
             return;
         }
-        for k in 0..u.len() {
-            let v = self.kp[k] * (self.desired.q[k] - q[k]) + self.kd[k] * (self.desired.qd[k] - qd[k]);
-            u[k] = v.clamp(-self.limits[k], self.limits[k]);
+        let n = u.len();
+        let (q, qd, qs, qds) = (&q.as_slice()[..n], &qd.as_slice()[..n], &self.desired.q.as_slice()[..n], &self.desired.qd.as_slice()[..n]);
+        let (kp, kd, limits) = (&self.kp.as_slice()[..n], &self.kd.as_slice()[..n], &self.limits.as_slice()[..n]);
+        for (k, u) in u.as_mut_slice().iter_mut().enumerate() {
+            let v = kp[k] * (qs[k] - q[k]) + kd[k] * (qds[k] - qd[k]);
+            *u = v.clamp(-limits[k], limits[k]);
         }
     }
 }

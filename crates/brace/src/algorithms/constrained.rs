@@ -271,31 +271,36 @@ pub fn constrained_dynamics_from_kinematics(
     bias_from_kinematics(model, data, &mut cd.bias);
 
     // Motor side: effective current, current rate, link-side input torque.
-    for k in 0..n {
-        match &model.motors[k] {
-            Some(_) => {
-                let d = &model.drives[k];
-                let emf = d.ke * qd[k];
-                if opts.quasi_static_motor {
-                    cd.current[k] = (u[k] - emf) * d.inv_r;
-                    cd.di[k] = 0.0;
-                } else {
-                    cd.current[k] = i[k];
-                    cd.di[k] = (u[k] - d.r * i[k] - emf) * d.inv_l;
-                }
-                cd.rhs[k] = d.km * cd.current[k];
-            }
-            None => {
-                cd.current[k] = 0.0;
-                cd.di[k] = 0.0;
-                cd.rhs[k] = u[k];
-            }
-        }
-        cd.rhs[k] -= cd.bias[k] + model.damping_total[k] * qd[k];
-    }
-    if cd.external {
+    {
+        let (qd, i, u) = (&qd.as_slice()[..n], &i.as_slice()[..n], &u.as_slice()[..n]);
+        let (motors, drives, damping) = (&model.motors[..n], &model.drives[..n], &model.damping_total.as_slice()[..n]);
+        let (current, di, rhs, bias) = (&mut cd.current.as_mut_slice()[..n], &mut cd.di.as_mut_slice()[..n], &mut cd.rhs.as_mut_slice()[..n], &cd.bias.as_slice()[..n]);
         for k in 0..n {
-            cd.rhs[k] += cd.tau_ext[k];
+            match &motors[k] {
+                Some(_) => {
+                    let d = &drives[k];
+                    let emf = d.ke * qd[k];
+                    if opts.quasi_static_motor {
+                        current[k] = (u[k] - emf) * d.inv_r;
+                        di[k] = 0.0;
+                    } else {
+                        current[k] = i[k];
+                        di[k] = (u[k] - d.r * i[k] - emf) * d.inv_l;
+                    }
+                    rhs[k] = d.km * current[k];
+                }
+                None => {
+                    current[k] = 0.0;
+                    di[k] = 0.0;
+                    rhs[k] = u[k];
+                }
+            }
+            rhs[k] -= bias[k] + damping[k] * qd[k];
+        }
+        if cd.external {
+            for (r, e) in rhs.iter_mut().zip(&cd.tau_ext.as_slice()[..n]) {
+                *r += e;
+            }
         }
     }
 
@@ -306,11 +311,13 @@ pub fn constrained_dynamics_from_kinematics(
     }
     contact_forces(cd, contacts, modes);
     contact_accelerations(cd);
-    for k in 0..n {
-        cd.tau[k] = match &model.motors[k] {
+    let (qd, u, current, qdd) = (&qd.as_slice()[..n], &u.as_slice()[..n], &cd.current.as_slice()[..n], &cd.qdd.as_slice()[..n]);
+    let (motors, drives, jm) = (&model.motors[..n], &model.drives[..n], &model.jm.as_slice()[..n]);
+    for (k, tau) in cd.tau.as_mut_slice()[..n].iter_mut().enumerate() {
+        *tau = match &motors[k] {
             Some(_) => {
-                let d = &model.drives[k];
-                d.km * cd.current[k] - model.jm[k] * cd.qdd[k] - d.dm * qd[k]
+                let d = &drives[k];
+                d.km * current[k] - jm[k] * qdd[k] - d.dm * qd[k]
             }
             None => u[k],
         };

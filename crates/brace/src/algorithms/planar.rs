@@ -25,14 +25,16 @@ fn forward_kinematics<T: Topology>(n: usize, topo: T, model: &Model, data: &mut 
     // The previous body's pose, kept in locals: on a chain it is the parent's.
     let (mut c, mut s) = (1.0, 0.0);
     let mut p = Vec3::zeros();
+    // Slices of length n: one bounds check each, not one per access.
+    let (joints, q, o_rot, o_pos) = (&model.joints[..n], &q[..n], &mut data.o_rot[..n], &mut data.o_pos[..n]);
     for i in 0..n {
         // The parent's turn (c, s) = the first column of its rotation, and its origin.
         match topo.parent(i) {
             Some(k) if k + 1 == i => {}
-            Some(k) => (c, s, p) = (data.o_rot[k][(0, 0)], data.o_rot[k][(1, 0)], data.o_pos[k]),
+            Some(k) => (c, s, p) = (o_rot[k][(0, 0)], o_rot[k][(1, 0)], o_pos[k]),
             None => (c, s, p) = (1.0, 0.0, Vec3::zeros()),
         }
-        let joint = &model.joints[i];
+        let joint = &joints[i];
         let (r, e) = (&joint.placement.r, &joint.placement.e);
         p += Vec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z);
         // The joint frame: the placement turns by (e00, e01) = (cos, sin) of its angle.
@@ -49,8 +51,8 @@ fn forward_kinematics<T: Topology>(n: usize, topo: T, model: &Model, data: &mut 
                 (c, s) = (cj, sj);
             }
         }
-        data.o_rot[i] = Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-        data.o_pos[i] = p;
+        o_rot[i] = Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        o_pos[i] = p;
     }
 }
 
@@ -83,15 +85,17 @@ fn poses_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &
     forward_kinematics(n, topo, model, data, q);
     let (ox, oy) = (data.o_pos[0].x, data.o_pos[0].y);
     let pd = &mut data.planar_data;
+    let (o_rot, o_pos, joints, bodies) = (&data.o_rot[..n], &data.o_pos[..n], &model.joints[..n], &model.bodies[..n]);
+    let (ps, pinertia) = (&mut pd.s[..n], &mut pd.inertia[..n]);
     for i in 0..n {
-        let (rot, pos) = (&data.o_rot[i], &data.o_pos[i]);
+        let (rot, pos) = (&o_rot[i], &o_pos[i]);
         // The body's x axis in the world: (c, s), the rotation's first column.
         let (c, s) = (rot[(0, 0)], rot[(1, 0)]);
         let (px, py) = (pos.x - ox, pos.y - oy);
-        pd.s[i] = world_subspace(&model.joints[i], c, s, px, py);
-        let b = &model.bodies[i];
+        ps[i] = world_subspace(&joints[i], c, s, px, py);
+        let b = &bodies[i];
         let (cx, cy) = (px + c * b.com.x - s * b.com.y, py + s * b.com.x + c * b.com.y);
-        pd.inertia[i] = PInertia { m: b.mass, hx: b.mass * cx, hy: b.mass * cy, izz: b.inertia_com[(2, 2)] + b.mass * (cx * cx + cy * cy) };
+        pinertia[i] = PInertia { m: b.mass, hx: b.mass * cx, hy: b.mass * cy, izz: b.inertia_com[(2, 2)] + b.mass * (cx * cx + cy * cy) };
     }
 }
 
@@ -102,21 +106,22 @@ fn poses_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data, q: &
 fn velocities<T: Topology>(n: usize, topo: T, pd: &mut PlanarData, qd: &[f64], qdd: Option<&[f64]>) {
     // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.
     let (mut v, mut a) = (PMotion::default(), PMotion::default());
+    let (ps, pv, pa, qd) = (&pd.s[..n], &mut pd.v[..n], &mut pd.a[..n], &qd[..n]);
     for i in 0..n {
         match topo.parent(i) {
             Some(p) if p + 1 == i => {}
-            Some(p) => (v, a) = (pd.v[p], pd.a[p]),
+            Some(p) => (v, a) = (pv[p], pa[p]),
             None => (v, a) = (PMotion::default(), PMotion::default()),
         }
-        let s = &pd.s[i];
+        let s = &ps[i];
         let vj = PMotion { w: s.w * qd[i], vx: s.vx * qd[i], vy: s.vy * qd[i] };
         v = v.add_scaled(&vj, 1.0);
         a = a.add_scaled(&v.cross(&vj), 1.0);
         if let Some(qdd) = qdd {
             a = a.add_scaled(s, qdd[i]);
         }
-        pd.v[i] = v;
-        pd.a[i] = a;
+        pv[i] = v;
+        pa[i] = a;
     }
 }
 
@@ -134,18 +139,21 @@ fn update_kinematics_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mu
     velocities(n, topo, &mut data.planar_data, qd, None);
     let o = data.o_pos[0];
     let pd = &data.planar_data;
+    let (o_rot, o_pos, qd) = (&data.o_rot[..n], &data.o_pos[..n], &qd[..n]);
+    let (ps, pv, pa) = (&pd.s[..n], &pd.v[..n], &pd.a[..n]);
+    let (dv, dc, dab) = (&mut data.v[..n], &mut data.c[..n], &mut data.a_bias[..n]);
     for i in 0..n {
-        let (c, s) = (data.o_rot[i][(0, 0)], data.o_rot[i][(1, 0)]);
-        let (px, py) = (data.o_pos[i].x - o.x, data.o_pos[i].y - o.y);
+        let (c, s) = (o_rot[i][(0, 0)], o_rot[i][(1, 0)]);
+        let (px, py) = (o_pos[i].x - o.x, o_pos[i].y - o.y);
         // To body coordinates: the velocity of the body point at the origin, v + w z x p, turned back.
         let body = |m: &PMotion| {
             let (ux, uy) = (m.vx - m.w * py, m.vy + m.w * px);
             Motion::new(Vec3::new(0.0, 0.0, m.w), Vec3::new(c * ux + s * uy, c * uy - s * ux, 0.0))
         };
-        let vj = PMotion { w: pd.s[i].w * qd[i], vx: pd.s[i].vx * qd[i], vy: pd.s[i].vy * qd[i] };
-        data.v[i] = body(&pd.v[i]);
-        data.c[i] = body(&pd.v[i].cross(&vj));
-        data.a_bias[i] = body(&pd.a[i]);
+        let vj = PMotion { w: ps[i].w * qd[i], vx: ps[i].vx * qd[i], vy: ps[i].vy * qd[i] };
+        dv[i] = body(&pv[i]);
+        dc[i] = body(&pv[i].cross(&vj));
+        dab[i] = body(&pa[i]);
     }
 }
 
@@ -163,11 +171,12 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     if model.structure.chain {
         // The same sums with the support of body i known to be 0..=i: no test per entry.
         let mut composite = PInertia::default();
+        let (ps, pinertia, mass) = (&pd.s[..n], &pd.inertia[..n], &mut mass[..n * ld]);
         for i in (0..n).rev() {
-            composite = composite.add(&pd.inertia[i]);
-            let f = composite.mul(&pd.s[i]);
+            composite = composite.add(&pinertia[i]);
+            let f = composite.mul(&ps[i]);
             for j in 0..=i {
-                let mij = pd.s[j].dot(&f);
+                let mij = ps[j].dot(&f);
                 mass[i * ld + j] = mij;
                 mass[j * ld + i] = mij;
             }
@@ -204,21 +213,22 @@ pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
 #[inline(always)]
 fn forces<T: Topology>(n: usize, topo: T, model: &Model, pd: &mut PlanarData, with_gravity: bool, out: &mut [f64]) {
     let (gx, gy) = if with_gravity { (model.gravity.x, model.gravity.y) } else { (0.0, 0.0) };
+    let (pv, pa, pinertia, ps, force, out) = (&pd.v[..n], &pd.a[..n], &pd.inertia[..n], &pd.s[..n], &mut pd.force[..n], &mut out[..n]);
     for i in 0..n {
-        let (v, inertia) = (&pd.v[i], &pd.inertia[i]);
-        let a = PMotion { w: pd.a[i].w, vx: pd.a[i].vx - gx, vy: pd.a[i].vy - gy };
-        pd.force[i] = inertia.mul(&a).add(&v.cross_force(&inertia.mul(v)));
+        let (v, inertia) = (&pv[i], &pinertia[i]);
+        let a = PMotion { w: pa[i].w, vx: pa[i].vx - gx, vy: pa[i].vy - gy };
+        force[i] = inertia.mul(&a).add(&v.cross_force(&inertia.mul(v)));
     }
     // The force body i + 1 passes to body i when i is its parent, in a local; other children
     // add theirs into the parent's entry.
     let mut carry = PForce::default();
     for i in (0..n).rev() {
-        let f = pd.force[i].add(&carry);
-        out[i] = pd.s[i].dot(&f);
+        let f = force[i].add(&carry);
+        out[i] = ps[i].dot(&f);
         carry = PForce::default();
         match topo.parent(i) {
             Some(p) if p + 1 == i => carry = f,
-            Some(p) => pd.force[p] = pd.force[p].add(&f),
+            Some(p) => force[p] = force[p].add(&f),
             None => {}
         }
     }

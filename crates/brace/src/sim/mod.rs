@@ -261,9 +261,10 @@ impl<'a, C: Controller> System<'a, C> {
 
     fn split(&mut self, y: &DVector<f64>) {
         let l = self.layout;
-        self.q.copy_from(&y.rows_range(l.q_range()));
-        self.qd.copy_from(&y.rows_range(l.qd_range()));
-        self.i.copy_from(&y.rows_range(l.current_range()));
+        let y = y.as_slice();
+        self.q.as_mut_slice().copy_from_slice(&y[l.q_range()]);
+        self.qd.as_mut_slice().copy_from_slice(&y[l.qd_range()]);
+        self.i.as_mut_slice().copy_from_slice(&y[l.current_range()]);
     }
 
     /// Kinetic energies of links and rotors, potential energy and magnetic energy at `y`.
@@ -353,20 +354,24 @@ impl<C: Controller> Rhs for System<'_, C> {
         let n = l.n;
         let cd = &self.cd;
         let (mut copper, mut gear, mut joint) = (0.0, 0.0, 0.0);
+        // Slices of length n: every index below is checked once, here.
+        let (qd, qdd, di, tau, u, current) = (&self.qd.as_slice()[..n], &cd.qdd.as_slice()[..n], &cd.di.as_slice()[..n], &cd.tau.as_slice()[..n], &self.u.as_slice()[..n], &cd.current.as_slice()[..n]);
+        let (joints, motors) = (&model.joints[..n], &model.motors[..n]);
+        let dys = dy.as_mut_slice();
         for k in 0..n {
-            dy[l.q(k)] = self.qd[k];
-            dy[l.qd(k)] = cd.qdd[k];
-            dy[l.current(k)] = cd.di[k];
-            dy[l.work(k)] = cd.tau[k] * self.qd[k];
-            let qd2 = self.qd[k] * self.qd[k];
-            joint += model.joints[k].damping * qd2;
-            match &model.motors[k] {
+            dys[l.q(k)] = qd[k];
+            dys[l.qd(k)] = qdd[k];
+            dys[l.current(k)] = di[k];
+            dys[l.work(k)] = tau[k] * qd[k];
+            let qd2 = qd[k] * qd[k];
+            joint += joints[k].damping * qd2;
+            match &motors[k] {
                 Some(m) => {
-                    dy[l.electrical(k)] = self.u[k] * cd.current[k];
-                    copper += m.resistance * cd.current[k] * cd.current[k];
+                    dys[l.electrical(k)] = u[k] * current[k];
+                    copper += m.resistance * current[k] * current[k];
                     gear += m.dm() * qd2;
                 }
-                None => dy[l.electrical(k)] = 0.0,
+                None => dys[l.electrical(k)] = 0.0,
             }
         }
         dy[l.copper()] = copper;
