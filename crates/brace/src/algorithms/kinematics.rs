@@ -8,10 +8,12 @@ use nalgebra::{DVector, Matrix3xX};
 
 /// Joint transforms `X_up` only: all that RNEA, CRBA and ABA need.
 pub fn joint_transforms(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    let n = model.joints.len();
+    let (q, xup, translation) = (&q.as_slice()[..n], &mut data.xup[..n], &model.structure.placement_is_translation[..n]);
     for (i, joint) in model.joints.iter().enumerate() {
         let xj = joint.joint_transform(q[i]);
         // Most placements are pure translations: then X_J X_tree keeps X_J's rotation.
-        data.xup[i] = if model.structure.placement_is_translation[i] {
+        xup[i] = if translation[i] {
             crate::spatial::Transform { e: xj.e, r: joint.placement.r + xj.r, kind: xj.kind }
         } else {
             // A rotated placement: a general rotation, whatever its kind field says.

@@ -81,12 +81,14 @@ fn crba_world_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data)
     // About the first joint's origin rather than the world's: a base far from the origin would
     // otherwise bring m |p|^2 terms that cancel in every entry.
     let origin = data.o_pos[0];
+    let (o_rot, o_pos, bodies, joints) = (&data.o_rot[..n], &data.o_pos[..n], &model.bodies[..n], &model.joints[..n]);
+    let mass = &mut mass[..n * ld];
     for i in 0..n {
-        let (rot, pos) = (&data.o_rot[i], &(data.o_pos[i] - origin));
+        let (rot, pos) = (&o_rot[i], &(o_pos[i] - origin));
         let x = Transform { e: rot.transpose(), r: *pos, kind: RotKind::General };
-        ic[i] = x.inv_apply_inertia(&model.bodies[i].inertia);
-        let a = rot * model.joints[i].axis;
-        sw[i] = match model.joints[i].kind {
+        ic[i] = x.inv_apply_inertia(&bodies[i].inertia);
+        let a = rot * joints[i].axis;
+        sw[i] = match joints[i].kind {
             crate::model::JointKind::Revolute => Motion::new(a, pos.cross(&a)),
             crate::model::JointKind::Prismatic => Motion::new(Default::default(), a),
         };
@@ -124,8 +126,9 @@ fn crba_passes(n: usize, model: &Model, data: &mut Data) {
 fn crba_passes_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
     let (xup, s, ic) = (&data.xup[..n], &model.structure.s[..n], &mut data.ic[..n]);
-    for i in 0..n {
-        ic[i] = model.bodies[i].inertia;
+    let mass = &mut mass[..n * ld];
+    for (ic, body) in ic.iter_mut().zip(&model.bodies[..n]) {
+        *ic = body.inertia;
     }
     for i in (1..n).rev() {
         if let Some(p) = topo.parent(i) {

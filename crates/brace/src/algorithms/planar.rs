@@ -161,6 +161,9 @@ fn update_kinematics_on<T: Topology>(n: usize, topo: T, model: &Model, data: &mu
 #[inline(always)]
 pub(crate) fn crba(n: usize, model: &Model, data: &mut Data) {
     let (ld, mass) = (data.mass.nrows(), data.mass.as_mut_slice());
+    // `Data` is made for its model: `mass` is n x n, so its leading dimension is the size known here.
+    assert!(ld == n && mass.len() == n * n, "Data::mass is {ld} rows for a model of {n} joints");
+    let ld = n;
     let pd = &mut data.planar_data;
     let parents = &model.parents[..n];
     if !model.structure.chain {

@@ -47,13 +47,15 @@ fn passes<T: Topology>(
 ) {
     let (xup, s, single) = (&data.xup[..n], &model.structure.s[..n], &model.structure.s_single[..n]);
     let bodies = &model.bodies[..n];
+    // Slices of length n: one bounds check each, not one per access.
+    let (dv, dc, da, df, out) = (&mut data.v[..n], &data.c[..n], &mut data.a[..n], &mut data.f[..n], &mut out[..n]);
     let a0 = if with_gravity { Motion::new(Default::default(), -model.gravity) } else { Motion::ZERO };
     // The previous body's velocity and acceleration, kept in locals: on a chain, the parent's.
     let (mut vp, mut ap) = (Motion::ZERO, a0);
     for i in 0..n {
         match topo.parent(i) {
             Some(p) if p + 1 == i => {}
-            Some(p) => (vp, ap) = (data.v[p], data.a[p]),
+            Some(p) => (vp, ap) = (dv[p], da[p]),
             None => (vp, ap) = (Motion::ZERO, a0),
         }
         let mut a = xup[i].apply_motion(&ap);
@@ -64,11 +66,11 @@ fn passes<T: Topology>(
                 let vj = s[i].scale(qd[i]);
                 v = xup[i].apply_motion(&vp) + vj;
                 a += v.cross_motion(&vj);
-                data.v[i] = v;
+                dv[i] = v;
             }
             Velocities::Kinematics => {
-                v = data.v[i];
-                a += data.c[i];
+                v = dv[i];
+                a += dc[i];
             }
         }
         if let Some(qdd) = qdd {
@@ -79,23 +81,23 @@ fn passes<T: Topology>(
         if !matches!(vel, Velocities::Zero) {
             f += v.cross_force(&inertia.mul_motion(&v));
         }
-        data.a[i] = a;
-        data.f[i] = f;
+        da[i] = a;
+        df[i] = f;
         (vp, ap) = (v, a);
     }
     // The force body i + 1 passes to body i when i is its parent, in a local; other children
     // add theirs into the parent's entry.
     let mut carry = Force::ZERO;
     for i in (0..n).rev() {
-        let f = data.f[i] + carry;
-        data.f[i] = f;
+        let f = df[i] + carry;
+        df[i] = f;
         out[i] = single_dot(&s[i], single[i], &f);
         carry = Force::ZERO;
         match topo.parent(i) {
             Some(p) if p + 1 == i => carry = xup[i].inv_apply_force(&f),
             Some(p) => {
                 let up = xup[i].inv_apply_force(&f);
-                data.f[p] += up;
+                df[p] += up;
             }
             None => {}
         }
