@@ -168,20 +168,27 @@ impl Stages {
     /// Leaves `f(t + h, y_new)` unevaluated.
     pub fn rk4<F: Rhs>(&mut self, f: &mut F, t: f64, y: &DVector<f64>, h: f64, y_new: &mut DVector<f64>) -> Result<(), F::Error> {
         let [k1, k2, k3, k4, ..] = &mut self.k;
-        self.tmp.copy_from(y);
-        self.tmp.axpy(0.5 * h, k1, 1.0);
+        // tmp = y + a k, entry by entry (the rounding of `a * k + y`, as an axpy gives it).
+        fn stage(tmp: &mut DVector<f64>, y: &DVector<f64>, a: f64, k: &DVector<f64>) {
+            for ((t, y), k) in tmp.as_mut_slice().iter_mut().zip(y.as_slice()).zip(k.as_slice()) {
+                *t = a * k + y;
+            }
+        }
+        stage(&mut self.tmp, y, 0.5 * h, k1);
         f.eval(t + 0.5 * h, &self.tmp, k2)?;
-        self.tmp.copy_from(y);
-        self.tmp.axpy(0.5 * h, k2, 1.0);
+        stage(&mut self.tmp, y, 0.5 * h, k2);
         f.eval(t + 0.5 * h, &self.tmp, k3)?;
-        self.tmp.copy_from(y);
-        self.tmp.axpy(h, k3, 1.0);
+        stage(&mut self.tmp, y, h, k3);
         f.eval(t + h, &self.tmp, k4)?;
-        y_new.copy_from(y);
-        y_new.axpy(h / 6.0, k1, 1.0);
-        y_new.axpy(h / 3.0, k2, 1.0);
-        y_new.axpy(h / 3.0, k3, 1.0);
-        y_new.axpy(h / 6.0, k4, 1.0);
+        // y + h/6 k1 + h/3 k2 + h/3 k3 + h/6 k4, summed left to right.
+        let (a1, a2) = (h / 6.0, h / 3.0);
+        let ks = (k1.as_slice(), k2.as_slice(), k3.as_slice(), k4.as_slice());
+        for (j, (out, y)) in y_new.as_mut_slice().iter_mut().zip(y.as_slice()).enumerate() {
+            let mut v = a1 * ks.0[j] + y;
+            v = a2 * ks.1[j] + v;
+            v = a2 * ks.2[j] + v;
+            *out = a1 * ks.3[j] + v;
+        }
         self.last_h = h;
         self.dopri = false;
         Ok(())
