@@ -132,6 +132,13 @@ struct Eval {
     merit: f64,
 }
 
+/// The least eigenvalue (clamped at 0) of a symmetric 3x3 matrix and its unit eigenvector.
+fn least_eigen(a: &Mat3) -> (f64, Vec3) {
+    let eig = a.symmetric_eigen();
+    let kmin = eig.eigenvalues.imin();
+    (eig.eigenvalues[kmin].max(0.0), eig.eigenvectors.column(kmin).into())
+}
+
 impl RedundantIk {
     /// For the point `point` of `body`, moved by the joints `free` (a range ending at `body`).
     /// Posture weights are 1; limits are the model's URDF limits (none for a TOML robot).
@@ -223,16 +230,14 @@ impl RedundantIk {
             };
         }
         let e = point_position(data, self.body, &self.point) - x;
-        let mut a = Mat3::zeros();
-        for j in self.free.clone() {
-            let c = data.jac.fixed_view::<3, 1>(0, j);
-            a += c * c.transpose();
-        }
-        let eig = a.symmetric_eigen();
-        let kmin = eig.eigenvalues.imin();
-        let s = eig.eigenvalues[kmin].max(0.0);
-        let u: Vec3 = eig.eigenvectors.column(kmin).into();
+        let a = self.hand_gram(data);
         let eps2 = self.opts.sigma * self.opts.sigma;
+        // The least eigenvalue of the positive semi-definite `a` is at least 4 det / tr^2 (the
+        // other two multiply to at most (tr / 2)^2). When that bound clears the damping's
+        // threshold by 1 %, far more than round-off, the damping is off for certain and the
+        // eigen-decomposition waits until a solve's end asks for sigma_min (`s` NaN until then).
+        let bound = 4.0 * a.determinant() / (a.trace() * a.trace());
+        let (s, u) = if bound >= 1.01 * eps2 { (f64::NAN, Vec3::zeros()) } else { least_eigen(&a) };
         let (mu2, dmu2) = if s < eps2 {
             let r = 1.0 - s / eps2;
             let m2 = self.opts.damping * self.opts.damping;
@@ -257,6 +262,16 @@ impl RedundantIk {
         }
         let finite = norm.is_finite();
         Eval { e, s, u, mu2, dmu2, norm: if finite { norm } else { f64::INFINITY }, merit: if finite { merit } else { f64::INFINITY } }
+    }
+
+    /// `J_f J_f^T`, the free joints' hand Jacobian (in `data.jac`) times its transpose.
+    fn hand_gram(&self, data: &Data) -> Mat3 {
+        let mut a = Mat3::zeros();
+        for j in self.free.clone() {
+            let c = data.jac.fixed_view::<3, 1>(0, j);
+            a += c * c.transpose();
+        }
+        a
     }
 
     /// `d s / d q_i` for every joint `i <= body` into `ds` (from the last `eval`).
@@ -324,6 +339,10 @@ impl RedundantIk {
         }
         // The factorisation at the solution, for the rate.
         let _ = self.assemble(data, q, &y, &ev);
+        // sigma_min at the solution, if `eval` did not need it (`data.jac` is still its).
+        if ev.s.is_nan() {
+            ev.s = least_eigen(&self.hand_gram(data)).0;
+        }
         self.y = y;
         self.dmu2 = ev.dmu2;
         let mut limited = false;
