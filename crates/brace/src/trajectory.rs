@@ -212,7 +212,7 @@ impl Path {
         match self {
             Path::Circle { center, radius, period, phase, normal: None, start: None } => {
                 let w = 2.0 * PI / period;
-                let (s, c) = crate::spatial::trig::sin_cos(w * t + phase);
+                let (s, c) = (w * t + phase).sin_cos();
                 PathPoint {
                     pos: center + Vec3::new(radius * c, radius * s, 0.0),
                     vel: Vec3::new(-radius * w * s, radius * w * c, 0.0),
@@ -222,7 +222,7 @@ impl Path {
             Path::Circle { center, radius, period, phase, normal, start } => {
                 let (u, v, _) = plane_basis(*normal, *start);
                 let w = 2.0 * PI / period;
-                let (s, c) = crate::spatial::trig::sin_cos(w * t + phase);
+                let (s, c) = (w * t + phase).sin_cos();
                 PathPoint {
                     pos: center + (u * c + v * s) * *radius,
                     vel: (v * c - u * s) * (radius * w),
@@ -231,15 +231,15 @@ impl Path {
             }
             Path::Line { from, to, period } => {
                 let w = 2.0 * PI / period;
-                let (s, c) = crate::spatial::trig::sin_cos(w * t);
+                let (s, c) = (w * t).sin_cos();
                 let d = to - from;
                 PathPoint { pos: from + d * (0.5 * (1.0 - c)), vel: d * (0.5 * w * s), acc: d * (0.5 * w * w * c) }
             }
             Path::FigureEight { center, width, height, period, normal, start } => {
                 let (u, v, _) = plane_basis(*normal, *start);
                 let w = 2.0 * PI / period;
-                let (s1, c1) = crate::spatial::trig::sin_cos(w * t);
-                let (s2, c2) = crate::spatial::trig::sin_cos(2.0 * w * t);
+                let (s1, c1) = (w * t).sin_cos();
+                let (s2, c2) = (2.0 * w * t).sin_cos();
                 let (pu, pv) = (width * s1, height * s2);
                 let (vu, vv) = (width * w * c1, 2.0 * height * w * c2);
                 let (au, av) = (-width * w * w * s1, -4.0 * height * w * w * s2);

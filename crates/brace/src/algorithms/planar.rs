@@ -42,7 +42,7 @@ fn forward_kinematics<T: Topology>(n: usize, topo: T, model: &Model, data: &mut 
         let (cj, sj) = (c * cp - s * sp, s * cp + c * sp);
         match joint.kind {
             JointKind::Revolute => {
-                let (sq, cq) = crate::spatial::trig::sin_cos(q[i] * joint.axis.z);
+                let (sq, cq) = (q[i] * joint.axis.z).sin_cos();
                 (c, s) = (cj * cq - sj * sq, sj * cq + cj * sq);
             }
             JointKind::Prismatic => {

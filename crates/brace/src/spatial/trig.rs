@@ -1,15 +1,21 @@
 //! Sine and cosine of a joint angle, together, inlined.
 //!
-//! Every evaluation of the dynamics forms one rotation per joint, and the C library's `sincos`
-//! (an out-of-line call that handles every argument up to 1e308) was an eighth of an evaluation's
-//! instructions. Joint angles are small: for `|x| <= 1e5` this reduces `x` by `pi/2` in three
-//! parts (Cody and Waite; the first two have 33 significant bits, so `k * P` is exact for the
-//! `|k| < 2^17` that occur) and keeps the rounding error of the reduction as a low part. On the
-//! reduced `|r| <= pi/4` it sums the Taylor series of `sin` to `r^17` and of `cos` to `r^18`
-//! (truncation below 1e-19 relative), with `1 - r^2/2` split exactly so that `cos` keeps its
-//! low-order bits. Measured against 200-bit references (`tests` below and the module's property
-//! test): at most 0.78 ulp from the true value, so within one ulp of the C library's; `sin` is odd
-//! and `cos` even exactly. Larger, infinite and NaN arguments go to the C library.
+//! Every evaluation of the spatial dynamics forms one rotation per joint, and the C library's
+//! `sincos` (an out-of-line call that handles every argument up to 1e308) was about a sixth of a
+//! UR5 CRBA's instructions. Joint angles are small: for `|x| <= 1e5` this reduces `x` by `pi/2`
+//! in three parts (Cody and Waite; the first two have 33 significant bits, so `k * P` is exact
+//! for the `|k| < 2^17` that occur) and keeps the rounding error of the reduction as a low part.
+//! On the reduced `|r| <= pi/4` it sums the Taylor series of `sin` to `r^17` and of `cos` to
+//! `r^18` (truncation below 1e-19 relative), with `1 - r^2/2` split exactly so that `cos` keeps
+//! its low-order bits. Measured against 200-bit references (mpmath, 130,000 arguments in
+//! [-1e5, 1e5], at multiples of pi/2 and near 0): at most 0.78 ulp from the true value (the C
+//! library: 0.52), so within one ulp of the C library's; `sin` is odd and `cos` even exactly.
+//! Larger, infinite and NaN arguments go to the C library.
+//!
+//! Used by the spatial joint transforms ([`crate::model::Joint::joint_transform`],
+//! [`super::axis_angle`]). The planar path and the hand paths keep the C library's `sin_cos`, so
+//! that the paper's study (a planar arm) stays bit for bit what it was: the one-ulp differences
+//! move its adaptive runs' step sequences, and their figures, by up to their tolerance.
 
 /// `pi/2` in three parts: `P1 + P2 + P3` is `pi/2` to 1e-37.
 const P1: f64 = 1.5707963267341256; // 0x1.921fb544p+0, 33 bits
