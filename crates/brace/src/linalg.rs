@@ -62,22 +62,24 @@ pub fn lu_factor(a: &mut DMatrix<f64>, perm: &mut [usize], n: usize) -> Result<(
 
 /// Solve `A x = b` in place with the factors of [`lu_factor`].
 pub fn lu_solve(a: &DMatrix<f64>, perm: &[usize], n: usize, b: &mut DVector<f64>) {
+    let ld = a.nrows();
+    let (a, b) = (a.as_slice(), &mut b.as_mut_slice()[..n]);
     for k in 0..n {
-        b.swap_rows(k, perm[k]);
+        b.swap(k, perm[k]);
     }
     for i in 0..n {
         let mut s = b[i];
         for j in 0..i {
-            s -= a[(i, j)] * b[j];
+            s -= a[j * ld + i] * b[j];
         }
         b[i] = s;
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for j in i + 1..n {
-            s -= a[(i, j)] * b[j];
+            s -= a[j * ld + i] * b[j];
         }
-        b[i] = s / a[(i, i)];
+        b[i] = s / a[i * ld + i];
     }
 }
 
