@@ -6,7 +6,8 @@ use brace_report::paper::{interp, paper_positions};
 use brace_report::plot::{heat_map, line_chart, Series, Style};
 use crate::run::{overrides, write_atomic};
 use anyhow::{bail, Context, Result};
-use brace::study::sweep::{done_rows, parse_axis, read_rows, run_points, to_csv, to_json, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
+use brace::study::sweep::{parse_axis, run_points_stored, Axis, Plan, Row, Shard, Spec, Store, CHECK_ALL_UP_TO};
+use brace::study::sweep_files::{done_points, write_sweep_files, Extra, RowIndex};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -81,8 +82,8 @@ pub fn run(a: Args) -> Result<()> {
     // they ran (a resume of a finished sweep of 10^4 points loaded them all again, 80 % of its
     // time). Nothing is created before the check: the folder's rows are only read here.
     let loaded = if check_all {
-        let before = done_rows(&plan, read_rows(&dir)?);
-        let todo: Vec<usize> = mine.iter().copied().filter(|k| !before.contains_key(k)).collect();
+        let before = done_points(&plan, &dir, shard)?;
+        let todo: Vec<usize> = mine.iter().copied().filter(|&k| !before.contains(k)).collect();
         let scenarios = plan.load_all(&todo)?;
         Some((todo, scenarios))
     } else {
@@ -102,9 +103,10 @@ pub fn run(a: Args) -> Result<()> {
     }
     write_atomic(&spec_path, serde_json::to_string_pretty(&spec)?.as_bytes())?;
     let store = Store::open(&dir)?;
-    let mut done = done_rows(&plan, store.read()?);
-    done.retain(|k, _| shard.contains(*k));
-    let pending: Vec<usize> = mine.iter().copied().filter(|k| !done.contains_key(k)).collect();
+    // Which points are done, a bit a point: no row is held while the sweep runs; the end reads
+    // them back from the folder's logs.
+    let done = done_points(&plan, &dir, shard)?;
+    let pending: Vec<usize> = mine.iter().copied().filter(|&k| !done.contains(k)).collect();
     let loaded: Option<Vec<_>> = match loaded {
         Some((todo, l)) if todo == pending => Some(l),
         // The folder changed between the two readings (another process finished points).
@@ -120,10 +122,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     // An estimate from the first point, run alone.
     let threads = rayon::current_num_threads();
-    let mut fresh: Vec<Row> = Vec::with_capacity(pending.len());
     if let Some(&k) = pending.first() {
         let t0 = Instant::now();
-        fresh.extend(run_points(&plan, &[k], head, Some(&store), &|_| {})?);
+        run_points_stored(&plan, &[k], head, &store, &|_| {})?;
         let per = t0.elapsed().as_secs_f64();
         let left = pending.len() - 1;
         if left > 0 {
@@ -143,31 +144,79 @@ pub fn run(a: Args) -> Result<()> {
     let pb = ProgressBar::new(mine.len() as u64);
     pb.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}").unwrap().progress_chars("=> "));
     pb.set_message(format!("sweep {name}"));
-    pb.set_position((done.len() + fresh.len()) as u64);
+    pb.set_position((done.len() + pending.len().min(1)) as u64);
     let rest = pending.get(1..).unwrap_or_default();
-    fresh.extend(run_points(&plan, rest, tail, Some(&store), &|_: &Row| pb.inc(1))?);
+    run_points_stored(&plan, rest, tail, &store, &|_: &Row| pb.inc(1))?;
     pb.finish_and_clear();
-    for r in fresh {
-        done.insert(r.index, r);
-    }
-    let rows: Vec<Row> = mine.iter().map(|k| done.remove(k).expect("every point of the shard is done")).collect();
-    write_results(&dir, &name, &plan.axes, &rows, shard.is_whole().then_some(a.plot.as_slice()), a.json)
+    let mut rows = RowIndex::folder(&plan, &dir, shard)?;
+    write_results(&dir, &name, &plan.axes, &mut rows, shard.is_whole().then_some(a.plot.as_slice()), a.json, None)
 }
 
-/// sweep.csv and sweep.json (and the plots, for a whole sweep); sweep.json on stdout with --json.
-pub fn write_results(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], plot: Option<&[String]>, json_out: bool) -> Result<()> {
-    write_atomic(&dir.join("sweep.csv"), to_csv(axes, rows).as_bytes())?;
-    let json = to_json(axes, rows);
-    write_atomic(&dir.join("sweep.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    if let Some(metrics) = plot {
-        plots(dir, name, axes, rows, metrics)?;
+/// sweep.csv and sweep.json (and the plots, for a whole sweep; and a merged row log `log`)
+/// written as the rows are read, one at a time; sweep.json on stdout with --json.
+pub fn write_results(dir: &Path, name: &str, axes: &[Axis], rows: &mut RowIndex, plot: Option<&[String]>, json_out: bool, log: Option<&Path>) -> Result<()> {
+    let mut figures = plot.map(|m| Figures::new(axes, m));
+    let mut each = |r: &Row| {
+        if let Some(f) = figures.as_mut() {
+            f.add(r)
+        }
+    };
+    let (names, len) = (rows.metric_names().to_vec(), rows.len());
+    write_sweep_files(dir, axes, &names, len, rows.rows(), Extra { log, each: &mut each })?;
+    if let Some(f) = &figures {
+        plots(dir, name, axes, f)?;
     }
     if json_out {
-        crate::print_stdout(&serde_json::to_string_pretty(&json)?)?;
+        print_file(&dir.join("sweep.json"))?;
     } else {
-        eprintln!("{} points: {}", rows.len(), dir.join("sweep.csv").display());
+        eprintln!("{len} points: {}", dir.join("sweep.csv").display());
     }
     Ok(())
+}
+
+/// A file on stdout and a newline (as `print_stdout` prints a text), streamed.
+fn print_file(path: &Path) -> Result<()> {
+    use std::io::Write;
+    let mut f = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = std::io::stdout().lock();
+    match std::io::copy(&mut f, &mut out).and_then(|_| writeln!(out)).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
+/// What the plots show, gathered as the rows stream past: the plotted metrics at the points
+/// whose third and further parameters are at their first value (every point of a sweep of one
+/// or two axes: the heat map shows them all), 8 bytes a metric a point plotted.
+struct Figures {
+    metrics: Vec<String>,
+    /// Points per value of the second axis's value (product of the lengths of axes 3 and on).
+    stride: usize,
+    values: Vec<Vec<f64>>,
+}
+
+impl Figures {
+    fn new(axes: &[Axis], metrics: &[String]) -> Figures {
+        let stride: usize = axes.iter().skip(2).map(|a| a.values.len()).product();
+        let n: usize = axes.iter().take(2).map(|a| a.values.len()).product();
+        // Only a first axis of numbers is plotted.
+        let n = if axes.first().is_some_and(|a| a.numbers.is_some()) { n } else { 0 };
+        Figures { metrics: metrics.to_vec(), stride, values: vec![vec![f64::NAN; n]; metrics.len()] }
+    }
+
+    fn add(&mut self, r: &Row) {
+        if r.index % self.stride == 0 && r.index / self.stride < self.values.first().map_or(0, Vec::len) {
+            for (m, v) in self.metrics.iter().zip(&mut self.values) {
+                v[r.index / self.stride] = r.metric(m);
+            }
+        }
+    }
+
+    /// Metric `m` (k-th of those plotted) at point `index` (a multiple of the stride).
+    fn at(&self, m: usize, index: usize) -> f64 {
+        debug_assert_eq!(index % self.stride, 0);
+        self.values[m][index / self.stride]
+    }
 }
 
 #[derive(clap::Args)]
@@ -196,9 +245,20 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     if let Some(d) = a.dirs.iter().find(|d| same(d, &a.out)) {
         bail!("--out {} is one of the shard folders: give a new folder", d.display());
     }
-    let (mut spec, rows) = brace::study::sweep::merge(&a.dirs)?;
-    spec.shard = None;
+    // The index of the rows is a scratch file in the output folder (unlinked at once): the
+    // folder is made first, and removed again if the merge is refused and it was made here.
+    let made = !a.out.exists();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let (mut spec, mut rows) = match RowIndex::merge(&a.dirs, &a.out) {
+        Ok(m) => m,
+        Err(e) => {
+            if made {
+                let _ = std::fs::remove_dir(&a.out);
+            }
+            return Err(e.into());
+        }
+    };
+    spec.shard = None;
     if a.out.join("sweep-spec.json").exists() {
         let old = Spec::read(&a.out).map_err(anyhow::Error::from);
         let why = old.map(|o| spec.difference(&o)).unwrap_or_else(|e| Some(e.to_string()));
@@ -209,28 +269,22 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     write_atomic(&a.out.join("sweep-spec.json"), serde_json::to_string_pretty(&spec)?.as_bytes())?;
     let points = a.out.join("points");
     std::fs::create_dir_all(&points).with_context(|| format!("creating {}", points.display()))?;
-    let mut log = String::new();
-    for r in &rows {
-        log.push_str(&brace::study::sweep::encode_row(r));
-        log.push('\n');
-    }
-    write_atomic(&points.join("rows-merged.jsonl"), log.as_bytes())?;
     let plan = spec.plan()?;
-    write_results(&a.out, &spec.name, &plan.axes, &rows, Some(a.plot.as_slice()), a.json)
+    write_results(&a.out, &spec.name, &plan.axes, &mut rows, Some(a.plot.as_slice()), a.json, Some(&points.join("rows-merged.jsonl")))
 }
 
-fn plots(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], metrics: &[String]) -> Result<()> {
+fn plots(dir: &Path, name: &str, axes: &[Axis], figures: &Figures) -> Result<()> {
     let Some(x_axis) = axes.first() else { return Ok(()) };
     let Some(xs) = &x_axis.numbers else { return Ok(()) };
     let groups = axes.get(1).map_or(1, |a| a.values.len());
     let inner: usize = axes.iter().skip(1).map(|a| a.values.len()).product();
-    for m in metrics {
+    for (k, m) in figures.metrics.iter().enumerate() {
         // One line per value of the second parameter (further parameters: their first value).
         let mut lines: Vec<(String, Vec<f64>)> = vec![];
         for g in 0..groups {
             let label = axes.get(1).map_or(m.clone(), |a| format!("{} = {}", a.key, a.values[g]));
             let stride = inner / groups.max(1);
-            let ys: Vec<f64> = (0..xs.len()).map(|i| rows[i * inner + g * stride].metric(m)).collect();
+            let ys: Vec<f64> = (0..xs.len()).map(|i| figures.at(k, i * inner + g * stride)).collect();
             lines.push((label, ys));
         }
         let mut marks: Vec<(f64, f64)> = vec![];
@@ -250,7 +304,7 @@ fn plots(dir: &Path, name: &str, axes: &[Axis], rows: &[Row], metrics: &[String]
         line_chart(&dir.join(format!("sweep-{file}")), &format!("{name}: {m} against {}", x_axis.key), &axis_label(&x_axis.key), &metric_label(m), &series)?;
         if let (Some(y_axis), 2) = (axes.get(1), axes.len()) {
             if let Some(ys) = &y_axis.numbers {
-                let z: Vec<Vec<f64>> = (0..ys.len()).map(|j| (0..xs.len()).map(|i| rows[i * ys.len() + j].metric(m)).collect()).collect();
+                let z: Vec<Vec<f64>> = (0..ys.len()).map(|j| (0..xs.len()).map(|i| figures.at(k, i * ys.len() + j)).collect()).collect();
                 heat_map(&dir.join(format!("heat-{file}")), &format!("{name}: {m}"), &axis_label(&x_axis.key), &axis_label(&y_axis.key), &metric_label(m), xs, ys, &z)?;
             }
         }

@@ -5,6 +5,7 @@ pub mod optimize;
 pub mod run;
 pub mod scenario;
 pub mod sweep;
+pub mod sweep_files;
 
 pub use run::{run, RunOutput, Summary};
 pub use scenario::{Override, Scenario, ScenarioDoc, ScenarioError, ScenarioFile, ScenarioProblem};

@@ -242,7 +242,7 @@ impl SweepError {
     }
 }
 
-fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
+pub(crate) fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
     SweepError::Storage { path: path.display().to_string(), message: e.to_string() }
 }
 
@@ -708,31 +708,42 @@ pub fn run_points(
     on_done: &(dyn Fn(&Row) + Sync),
 ) -> Result<Vec<Row>, SweepError> {
     let pid = std::process::id();
-    if let Some(l) = loaded {
-        if l.len() != indices.len() {
-            return Err(SweepError::Spec(format!("{} loaded scenarios for {} points", l.len(), indices.len())));
-        }
+    check_loaded(indices, loaded)?;
+    (0..indices.len()).into_par_iter().map(|j| run_at(plan, indices, loaded, store, on_done, j, pid)).collect()
+}
+
+/// As [`run_points`], keeping no row: each finished row is appended to `store` (and given to
+/// `on_done`) and dropped, so a sweep's memory does not grow with its points (the end of
+/// `brace sweep` reads them back from the store, [`super::sweep_files::RowIndex::folder`]).
+pub fn run_points_stored(plan: &Plan, indices: &[usize], loaded: Option<&[Scenario]>, store: &Store, on_done: &(dyn Fn(&Row) + Sync)) -> Result<(), SweepError> {
+    let pid = std::process::id();
+    check_loaded(indices, loaded)?;
+    (0..indices.len()).into_par_iter().try_for_each(|j| run_at(plan, indices, loaded, Some(store), on_done, j, pid).map(drop))
+}
+
+fn check_loaded(indices: &[usize], loaded: Option<&[Scenario]>) -> Result<(), SweepError> {
+    match loaded {
+        Some(l) if l.len() != indices.len() => Err(SweepError::Spec(format!("{} loaded scenarios for {} points", l.len(), indices.len()))),
+        _ => Ok(()),
     }
-    (0..indices.len())
-        .into_par_iter()
-        .map(|j| {
-            let i = indices[j];
-            let own;
-            let s = match loaded {
-                Some(l) => &l[j],
-                None => {
-                    own = plan.load(i)?;
-                    &own
-                }
-            };
-            let row = run_one(s, i, plan.params(i), pid)?;
-            if let Some(st) = store {
-                st.append(&row)?;
-            }
-            on_done(&row);
-            Ok(row)
-        })
-        .collect()
+}
+
+fn run_at(plan: &Plan, indices: &[usize], loaded: Option<&[Scenario]>, store: Option<&Store>, on_done: &(dyn Fn(&Row) + Sync), j: usize, pid: u32) -> Result<Row, SweepError> {
+    let i = indices[j];
+    let own;
+    let s = match loaded {
+        Some(l) => &l[j],
+        None => {
+            own = plan.load(i)?;
+            &own
+        }
+    };
+    let row = run_one(s, i, plan.params(i), pid)?;
+    if let Some(st) = store {
+        st.append(&row)?;
+    }
+    on_done(&row);
+    Ok(row)
 }
 
 /// The rows of `rows` that belong to `plan` (right index and parameters), one per index: a map
@@ -842,24 +853,24 @@ fn csv_cell(v: &str) -> String {
 
 /// `sweep.json`: `{"axes": [...], "rows": [{params..., metrics...}]}`.
 pub fn to_json(axes: &[Axis], rows: &[Row]) -> serde_json::Value {
-    let rows: Vec<serde_json::Value> = rows
-        .iter()
-        .map(|r| {
-            let mut m = serde_json::Map::new();
-            for (k, v) in &r.params {
-                let val = crate::units::parse_scalar(v).map(serde_json::Value::from).unwrap_or_else(|_| v.clone().into());
-                m.insert(k.clone(), val);
-            }
-            for (k, v) in &r.metrics {
-                m.insert(k.clone(), serde_json::Value::from(*v));
-            }
-            serde_json::Value::Object(m)
-        })
-        .collect();
+    let rows: Vec<serde_json::Value> = rows.iter().map(json_row).collect();
     serde_json::json!({
         "axes": axes.iter().map(|a| serde_json::json!({"key": a.key, "values": a.values})).collect::<Vec<_>>(),
         "rows": rows,
     })
+}
+
+/// A row of sweep.json: the parameters (numbers where they read as numbers) then the metrics.
+pub fn json_row(r: &Row) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (k, v) in &r.params {
+        let val = crate::units::parse_scalar(v).map(serde_json::Value::from).unwrap_or_else(|_| v.clone().into());
+        m.insert(k.clone(), val);
+    }
+    for (k, v) in &r.metrics {
+        m.insert(k.clone(), serde_json::Value::from(*v));
+    }
+    serde_json::Value::Object(m)
 }
 
 #[cfg(test)]
