@@ -777,7 +777,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
             }
             let slot = &mut rows[r.index];
             match slot {
-                Some((d0, old)) if old.metrics != r.metrics => {
+                Some((d0, old)) if !same_metrics(&old.metrics, &r.metrics) => {
                     return Err(SweepError::Merge(format!(
                         "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
                         r.index,
@@ -813,6 +813,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
         )));
     }
     Ok((spec, rows.into_iter().map(|r| r.expect("no point missing").1).collect()))
+}
+
+/// Whether two rows' metrics are the same figures: the same names and the same bits (a NaN is the
+/// same NaN; `==` on the numbers would call every row with a NaN figure different from itself).
+pub fn same_metrics(a: &[(String, f64)], b: &[(String, f64)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits())
 }
 
 /// A single-point file's row (folders written before the row logs), if the file is complete.

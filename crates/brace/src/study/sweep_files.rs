@@ -11,7 +11,7 @@
 //! against them): sweep.json goes through serde_json's pretty serializer, its rows pulled one at a
 //! time by a sequence that serializes lazily.
 
-use super::sweep::{decode_row, encode_row, json_row, label, storage, Axis, Plan, Row, Shard, Spec, SweepError};
+use super::sweep::{decode_row, encode_row, json_row, label, same_metrics, storage, Axis, Plan, Row, Shard, Spec, SweepError};
 use serde::ser::{Error as _, SerializeMap, SerializeSeq};
 use serde::{Serialize, Serializer};
 use std::cell::RefCell;
@@ -355,10 +355,16 @@ impl RowIndex {
     /// folder order, then log name, then line) is the one kept. The table's file is made in
     /// `scratch`.
     pub fn merge(dirs: &[PathBuf], scratch: &Path) -> Result<(Spec, RowIndex), SweepError> {
+        RowIndex::merge_with_cache(dirs, scratch, CACHED_BLOCKS)
+    }
+
+    /// As [`RowIndex::merge`], its table holding at most `cached` blocks in memory (the tests fix
+    /// it to compare the memory of merges of different sizes).
+    pub fn merge_with_cache(dirs: &[PathBuf], scratch: &Path, cached: usize) -> Result<(Spec, RowIndex), SweepError> {
         let first = dirs.first().ok_or_else(|| SweepError::Merge("nothing to merge: give the shard folders".into()))?;
         let spec = Spec::read(first)?;
         let plan = spec.plan()?;
-        let mut ix = RowIndex::empty(scratch, plan.total(), Shard::WHOLE)?;
+        let mut ix = RowIndex::empty(scratch, plan.total(), Shard::WHOLE, cached)?;
         let mut reader = RowReader::new();
         for (d, dir) in dirs.iter().enumerate() {
             let s = Spec::read(dir)?;
@@ -375,7 +381,7 @@ impl RowIndex {
                     Some(l0) => {
                         let old = reader.read(files, l0)?;
                         *held = 2;
-                        if old.metrics != r.metrics {
+                        if !same_metrics(&old.metrics, &r.metrics) {
                             return Err(SweepError::Merge(format!(
                                 "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
                                 r.index,
@@ -401,7 +407,7 @@ impl RowIndex {
     /// as [`super::sweep::done_rows`] picks them: rows of another sweep or another shard are
     /// skipped, the first row of a point is kept. Every point of the shard must be there.
     pub fn folder(plan: &Plan, dir: &Path, shard: Shard) -> Result<RowIndex, SweepError> {
-        let mut ix = RowIndex::empty(dir, shard.len(plan.total()), shard)?;
+        let mut ix = RowIndex::empty(dir, shard.len(plan.total()), shard, CACHED_BLOCKS)?;
         let (table, header, held) = (&mut ix.table, &mut ix.header, &mut ix.rows_held);
         scan_folder(dir, 0, &mut ix.files, &mut |r, loc, _| {
             *held = (*held).max(1);
@@ -423,8 +429,8 @@ impl RowIndex {
         Ok(ix)
     }
 
-    fn empty(scratch: &Path, len: usize, shard: Shard) -> Result<RowIndex, SweepError> {
-        Ok(RowIndex { table: SlotTable::new(scratch, len)?, files: Vec::new(), header: Header::default(), shard, total: len, rows_held: 0 })
+    fn empty(scratch: &Path, len: usize, shard: Shard, cached: usize) -> Result<RowIndex, SweepError> {
+        Ok(RowIndex { table: SlotTable::with_cache(scratch, len, cached)?, files: Vec::new(), header: Header::default(), shard, total: len, rows_held: 0 })
     }
 
     /// Refuse missing points as [`super::sweep::merge`] does (`n`: the shard count of the first
