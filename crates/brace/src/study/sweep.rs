@@ -635,6 +635,78 @@ pub fn encode_row(r: &Row) -> String {
 
 /// The row of an [`encode_row`] line; None for a torn or foreign line.
 pub fn decode_row(line: &str) -> Option<Row> {
+    // A line of the exact shape encode_row writes parses straight into the row (no JSON tree:
+    // the merge of 10^6 rows reads every row twice); anything else (a key twice, a metric of
+    // three elements, a field missing...) goes the general way, which decides what a row is.
+    // (A derived struct would also read a JSON array: only an object goes the typed way.)
+    match line.trim_start().starts_with('{').then(|| serde_json::from_str::<RowLine>(line)) {
+        Some(Ok(r)) => Some(Row { index: r.index, params: r.params, metrics: r.metrics.into_iter().map(|m| (m.0, m.1)).collect(), pid: r.pid }),
+        _ => decode_row_tree(line),
+    }
+}
+
+/// A row line of exactly the shape [`encode_row`] writes (every field once, a metric a pair).
+#[derive(Deserialize)]
+struct RowLine {
+    index: usize,
+    pid: u32,
+    params: Vec<(String, String)>,
+    metrics: Vec<MetricPair>,
+}
+
+/// `[name, number]`, the number possibly one of the strings `NaN`, `inf`, `-inf`.
+struct MetricPair(String, f64);
+
+impl<'de> Deserialize<'de> for MetricPair {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Pair;
+        struct Number;
+        impl<'de> serde::de::Visitor<'de> for Number {
+            type Value = f64;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number, or a string of one")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<f64, E> {
+                Ok(v)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<f64, E> {
+                v.parse().map_err(|_| E::custom("not a number"))
+            }
+        }
+        struct Num(f64);
+        impl<'de> Deserialize<'de> for Num {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_any(Number).map(Num)
+            }
+        }
+        impl<'de> serde::de::Visitor<'de> for Pair {
+            type Value = MetricPair;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("[name, number]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<MetricPair, A::Error> {
+                use serde::de::Error;
+                let name: String = a.next_element()?.ok_or_else(|| A::Error::custom("no name"))?;
+                let x: Num = a.next_element()?.ok_or_else(|| A::Error::custom("no number"))?;
+                // A third element is left to the general way (which ignores it).
+                match a.next_element::<serde::de::IgnoredAny>()? {
+                    None => Ok(MetricPair(name, x.0)),
+                    Some(_) => Err(A::Error::custom("more than a pair")),
+                }
+            }
+        }
+        d.deserialize_seq(Pair)
+    }
+}
+
+/// [`decode_row`] through a JSON tree: the definition of a row line.
+pub fn decode_row_tree(line: &str) -> Option<Row> {
     let v: serde_json::Value = serde_json::from_str(line).ok()?;
     let index = usize::try_from(v.get("index")?.as_u64()?).ok()?;
     let pid = u32::try_from(v.get("pid")?.as_u64()?).ok()?;
@@ -1006,6 +1078,31 @@ mod tests {
             assert_eq!(source, want);
         }
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_typed_row_decoder_reads_what_the_tree_reads() {
+        let row = Row { index: 3, params: vec![("a".into(), "x,\"y\"".into())], metrics: vec![("m".into(), 0.1), ("n".into(), f64::NAN), ("o".into(), -0.0)], pid: 9 };
+        let lines = [
+            encode_row(&row),
+            r#"{"index":3,"pid":9,"params":[["a","1"]],"metrics":[["m",1],["n","inf"],["o",-2],["p",1e300]],"extra":[1,{"k":null}]}"#.to_string(),
+            r#"{"index":3,"index":4,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[["m",1,2]]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[["a"]],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[["m","x"]]}"#.to_string(),
+            r#"{"index":-3,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3.0,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":4294967296,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[]} x"#.to_string(),
+            r#"[3, 9, [], []]"#.to_string(),
+            r#" {"metrics":[["m","NaN"]],"params":[["a","b"]],"pid":0,"index":0} "#.to_string(),
+        ];
+        let show = |r: Option<Row>| r.map(|r| format!("{} {} {:?} {:?}", r.index, r.pid, r.params, r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>()));
+        for l in &lines {
+            assert_eq!(show(decode_row(l)), show(decode_row_tree(l)), "{l}");
+        }
+        assert_eq!(lines.iter().filter(|l| decode_row(l).is_some()).count(), 5, "rows among the lines");
     }
 
     #[test]
