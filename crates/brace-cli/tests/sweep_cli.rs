@@ -210,6 +210,20 @@ fn merged_shards_equal_the_unsharded_sweep_byte_for_byte_and_bad_merges_are_refu
         assert!(a == b, "merged {f} differs from the unsharded sweep's");
     }
     assert!(merged.join("sweep-energy_efficiency.png").exists());
+    // The whole sweep's folder with the shards (every point twice, in two folders): the same
+    // files; --json prints sweep.json as it is written.
+    let both = root.join("both");
+    let mut args: Vec<String> = vec!["merge".into(), whole.display().to_string()];
+    args.extend(dirs.iter().map(|d| d.display().to_string()));
+    args.extend(["--out".into(), both.display().to_string(), "--json".into()]);
+    let st = brace().args(&args).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    for f in ["sweep.csv", "sweep.json"] {
+        assert!(std::fs::read(whole.join(f)).unwrap() == std::fs::read(both.join(f)).unwrap(), "merged {f} with duplicates differs");
+    }
+    assert_eq!(st.stdout, [std::fs::read(both.join("sweep.json")).unwrap(), b"\n".to_vec()].concat(), "--json prints sweep.json");
+    let left: Vec<String> = std::fs::read_dir(&both).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).filter(|f| f.contains("tmp")).collect();
+    assert!(left.is_empty(), "scratch files left: {left:?}");
     // The merged folder is a complete sweep folder: the same sweep resumes with nothing to run.
     let err = ok(&shard_args(&merged, None, "duration=1.0"));
     assert!(err.contains("resuming: 8 of 8 points already done"), "{err}");
@@ -218,6 +232,7 @@ fn merged_shards_equal_the_unsharded_sweep_byte_for_byte_and_bad_merges_are_refu
     let err = fails(&["merge".into(), dirs[0].display().to_string(), dirs[2].display().to_string(), "--out".into(), root.join("m2").display().to_string()]);
     assert!(err.contains("3 of 8 points are missing"), "{err}");
     assert!(err.contains("1 (brace.x=0.5 path.radius=0.25)") && err.contains("shard 2/3"), "{err}");
+    assert!(!root.join("m2").exists(), "a refused merge leaves no folder behind");
     // A shard of another sweep (another fixed override): refused, naming the folder and why.
     let other = root.join("other");
     ok(&shard_args(&other, Some("2/3"), "duration=0.5"));
