@@ -629,6 +629,36 @@ fn number(v: f64) -> serde_json::Value {
 /// [[name, number]...]}`, non-finite numbers as the strings `NaN`, `inf`, `-inf`; every number
 /// reads back to the same f64.
 pub fn encode_row(r: &Row) -> String {
+    // Serialized straight from the row, the keys in the order of the JSON tree this used to build
+    // (serde_json's map sorts them): the bytes of `encode_row_tree`, without the tree (tested).
+    #[derive(Serialize)]
+    struct Line<'a> {
+        index: usize,
+        metrics: Metrics<'a>,
+        params: &'a [(String, String)],
+        pid: u32,
+    }
+    struct Metrics<'a>(&'a [(String, f64)]);
+    impl Serialize for Metrics<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeSeq;
+            let mut seq = s.serialize_seq(Some(self.0.len()))?;
+            for (k, v) in self.0 {
+                if v.is_finite() {
+                    seq.serialize_element(&(k, v))?;
+                } else {
+                    seq.serialize_element(&(k, format!("{v:?}")))?;
+                }
+            }
+            seq.end()
+        }
+    }
+    let line = Line { index: r.index, metrics: Metrics(&r.metrics), params: &r.params, pid: r.pid };
+    serde_json::to_string(&line).unwrap_or_else(|_| encode_row_tree(r))
+}
+
+/// [`encode_row`] through a JSON tree (the definition the direct writer is tested against).
+pub fn encode_row_tree(r: &Row) -> String {
     let metrics: Vec<serde_json::Value> = r.metrics.iter().map(|(k, v)| serde_json::json!([k, number(*v)])).collect();
     serde_json::json!({"index": r.index, "pid": r.pid, "params": r.params, "metrics": metrics}).to_string()
 }
@@ -1030,11 +1060,14 @@ mod tests {
                 metrics: vals.iter().enumerate().map(|(k, v)| (format!("m{k}"), *v)).collect(),
                 pid,
             };
+            proptest::prop_assert_eq!(encode_row(&row), encode_row_tree(&row));
             let back = decode_row(&encode_row(&row)).unwrap();
             proptest::prop_assert_eq!(&back.params, &row.params);
             proptest::prop_assert_eq!((back.index, back.pid), (row.index, row.pid));
             let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), if m.1.is_nan() { u64::MAX } else { m.1.to_bits() })).collect::<Vec<_>>();
             proptest::prop_assert_eq!(bits(&back), bits(&row));
+            let tree = decode_row_tree(&encode_row(&row)).unwrap();
+            proptest::prop_assert_eq!((bits(&tree), tree.params, tree.index, tree.pid), (bits(&back), back.params.clone(), back.index, back.pid));
         }
     }
 

@@ -11,7 +11,7 @@
 //! against them): sweep.json goes through serde_json's pretty serializer, its rows pulled one at a
 //! time by a sequence that serializes lazily.
 
-use super::sweep::{decode_row, encode_row, json_row, label, same_metrics, storage, Axis, Plan, Row, Shard, Spec, SweepError};
+use super::sweep::{decode_row, encode_row, label, same_metrics, storage, Axis, Plan, Row, Shard, Spec, SweepError};
 use serde::ser::{Error as _, SerializeMap, SerializeSeq};
 use serde::{Serialize, Serializer};
 use std::cell::RefCell;
@@ -596,7 +596,7 @@ impl<I: Iterator<Item = Result<Row, SweepError>>> Serialize for LazyRows<'_, I> 
         let mut rows = self.rows.borrow_mut();
         for r in rows.by_ref() {
             match r {
-                Ok(r) => seq.serialize_element(&json_row(&r))?,
+                Ok(r) => seq.serialize_element(&JsonRow::new(&r))?,
                 Err(e) => {
                     let m = e.to_string();
                     *self.failure.borrow_mut() = Some(e);
@@ -605,6 +605,53 @@ impl<I: Iterator<Item = Result<Row, SweepError>>> Serialize for LazyRows<'_, I> 
             }
         }
         seq.end()
+    }
+}
+
+/// A row of sweep.json serialized straight from the row: the object [`super::sweep::json_row`] builds (its
+/// keys sorted, as serde_json's map keeps them, a key given twice taking its last value; numbers
+/// that are not finite as null) without building it.
+pub struct JsonRow<'a> {
+    entries: Vec<(&'a str, Cell<'a>)>,
+}
+
+enum Cell<'a> {
+    Number(f64),
+    Text(&'a str),
+}
+
+impl<'a> JsonRow<'a> {
+    /// The object of `r`.
+    pub fn new(r: &'a Row) -> JsonRow<'a> {
+        let mut entries: Vec<(&str, Cell)> = Vec::with_capacity(r.params.len() + r.metrics.len());
+        for (k, v) in &r.params {
+            entries.push((k, crate::units::parse_scalar(v).map_or(Cell::Text(v.as_str()), Cell::Number)));
+        }
+        entries.extend(r.metrics.iter().map(|(k, v)| (k.as_str(), Cell::Number(*v))));
+        // Stable: of equal keys the last given is the last of its run, and the one kept.
+        entries.sort_by(|a, b| a.0.cmp(b.0));
+        let mut kept: Vec<(&str, Cell)> = Vec::with_capacity(entries.len());
+        for e in entries {
+            match kept.last_mut() {
+                Some(last) if last.0 == e.0 => *last = e,
+                _ => kept.push(e),
+            }
+        }
+        JsonRow { entries: kept }
+    }
+}
+
+impl Serialize for JsonRow<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.entries.len()))?;
+        for (k, v) in &self.entries {
+            match v {
+                Cell::Number(x) if x.is_finite() => m.serialize_entry(k, x)?,
+                Cell::Number(_) => m.serialize_entry(k, &())?,
+                Cell::Text(t) => m.serialize_entry(k, t)?,
+            }
+        }
+        m.end()
     }
 }
 
@@ -674,4 +721,35 @@ pub fn write_sweep_files(
         l.commit()?;
     }
     json.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::sweep::json_row;
+
+    #[test]
+    fn a_json_row_is_the_object_json_row_builds() {
+        let row = Row {
+            index: 4,
+            params: vec![("z.last".into(), "0.5".into()), ("a.first".into(), "nominal".into()), ("m".into(), "1e3".into()), ("dup".into(), "x".into())],
+            metrics: vec![("b".into(), f64::NAN), ("dup".into(), 2.5), ("A".into(), f64::INFINITY), ("m".into(), -0.0), ("c".into(), 1e-300)],
+            pid: 1,
+        };
+        for pretty in [false, true] {
+            let show = |v: &dyn erased::Ser| v.text(pretty);
+            assert_eq!(show(&JsonRow::new(&row)), show(&json_row(&row)), "pretty {pretty}");
+        }
+    }
+
+    mod erased {
+        pub trait Ser {
+            fn text(&self, pretty: bool) -> String;
+        }
+        impl<T: serde::Serialize> Ser for T {
+            fn text(&self, pretty: bool) -> String {
+                if pretty { serde_json::to_string_pretty(self).unwrap() } else { serde_json::to_string(self).unwrap() }
+            }
+        }
+    }
 }
