@@ -246,14 +246,20 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         bail!("--out {} is one of the shard folders: give a new folder", d.display());
     }
     // The index of the rows is a scratch file in the output folder (unlinked at once): the
-    // folder is made first, and removed again if the merge is refused and it was made here.
-    let made = !a.out.exists();
+    // folder is made first, and the folders made for it removed again if the merge is refused.
+    let mut made: Vec<PathBuf> = vec![];
+    let mut p = a.out.as_path();
+    while !p.as_os_str().is_empty() && !p.exists() {
+        made.push(p.to_path_buf());
+        p = p.parent().unwrap_or(Path::new(""));
+    }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let (mut spec, mut rows) = match RowIndex::merge(&a.dirs, &a.out) {
         Ok(m) => m,
         Err(e) => {
-            if made {
-                let _ = std::fs::remove_dir(&a.out);
+            // Innermost first; a folder something else has put files in stays.
+            for d in &made {
+                let _ = std::fs::remove_dir(d);
             }
             return Err(e.into());
         }

@@ -233,6 +233,9 @@ fn merged_shards_equal_the_unsharded_sweep_byte_for_byte_and_bad_merges_are_refu
     assert!(err.contains("3 of 8 points are missing"), "{err}");
     assert!(err.contains("1 (brace.x=0.5 path.radius=0.25)") && err.contains("shard 2/3"), "{err}");
     assert!(!root.join("m2").exists(), "a refused merge leaves no folder behind");
+    let deep = root.join("m2b").join("a").join("b");
+    let err = fails(&["merge".into(), dirs[0].display().to_string(), "--out".into(), deep.display().to_string()]);
+    assert!(err.contains("points are missing") && !root.join("m2b").exists(), "{err}: a refused merge leaves no folder behind");
     // A shard of another sweep (another fixed override): refused, naming the folder and why.
     let other = root.join("other");
     ok(&shard_args(&other, Some("2/3"), "duration=0.5"));
