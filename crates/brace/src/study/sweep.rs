@@ -242,7 +242,7 @@ impl SweepError {
     }
 }
 
-fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
+pub(crate) fn storage(path: &Path, e: impl std::fmt::Display) -> SweepError {
     SweepError::Storage { path: path.display().to_string(), message: e.to_string() }
 }
 
@@ -629,12 +629,114 @@ fn number(v: f64) -> serde_json::Value {
 /// [[name, number]...]}`, non-finite numbers as the strings `NaN`, `inf`, `-inf`; every number
 /// reads back to the same f64.
 pub fn encode_row(r: &Row) -> String {
+    // Serialized straight from the row, the keys in the order of the JSON tree this used to build
+    // (serde_json's map sorts them): the bytes of `encode_row_tree`, without the tree (tested).
+    #[derive(Serialize)]
+    struct Line<'a> {
+        index: usize,
+        metrics: Metrics<'a>,
+        params: &'a [(String, String)],
+        pid: u32,
+    }
+    struct Metrics<'a>(&'a [(String, f64)]);
+    impl Serialize for Metrics<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeSeq;
+            let mut seq = s.serialize_seq(Some(self.0.len()))?;
+            for (k, v) in self.0 {
+                if v.is_finite() {
+                    seq.serialize_element(&(k, v))?;
+                } else {
+                    seq.serialize_element(&(k, format!("{v:?}")))?;
+                }
+            }
+            seq.end()
+        }
+    }
+    let line = Line { index: r.index, metrics: Metrics(&r.metrics), params: &r.params, pid: r.pid };
+    serde_json::to_string(&line).unwrap_or_else(|_| encode_row_tree(r))
+}
+
+/// [`encode_row`] through a JSON tree (the definition the direct writer is tested against).
+pub fn encode_row_tree(r: &Row) -> String {
     let metrics: Vec<serde_json::Value> = r.metrics.iter().map(|(k, v)| serde_json::json!([k, number(*v)])).collect();
     serde_json::json!({"index": r.index, "pid": r.pid, "params": r.params, "metrics": metrics}).to_string()
 }
 
 /// The row of an [`encode_row`] line; None for a torn or foreign line.
 pub fn decode_row(line: &str) -> Option<Row> {
+    // A line of the exact shape encode_row writes parses straight into the row (no JSON tree:
+    // the merge of 10^6 rows reads every row twice); anything else (a key twice, a metric of
+    // three elements, a field missing...) goes the general way, which decides what a row is.
+    // (A derived struct would also read a JSON array: only an object goes the typed way.)
+    match line.trim_start().starts_with('{').then(|| serde_json::from_str::<RowLine>(line)) {
+        Some(Ok(r)) => Some(Row { index: r.index, params: r.params, metrics: r.metrics.into_iter().map(|m| (m.0, m.1)).collect(), pid: r.pid }),
+        _ => decode_row_tree(line),
+    }
+}
+
+/// A row line of exactly the shape [`encode_row`] writes (every field once, a metric a pair).
+#[derive(Deserialize)]
+struct RowLine {
+    index: usize,
+    pid: u32,
+    params: Vec<(String, String)>,
+    metrics: Vec<MetricPair>,
+}
+
+/// `[name, number]`, the number possibly one of the strings `NaN`, `inf`, `-inf`.
+struct MetricPair(String, f64);
+
+impl<'de> Deserialize<'de> for MetricPair {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Pair;
+        struct Number;
+        impl<'de> serde::de::Visitor<'de> for Number {
+            type Value = f64;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number, or a string of one")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<f64, E> {
+                Ok(v)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<f64, E> {
+                v.parse().map_err(|_| E::custom("not a number"))
+            }
+        }
+        struct Num(f64);
+        impl<'de> Deserialize<'de> for Num {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_any(Number).map(Num)
+            }
+        }
+        impl<'de> serde::de::Visitor<'de> for Pair {
+            type Value = MetricPair;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("[name, number]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<MetricPair, A::Error> {
+                use serde::de::Error;
+                let name: String = a.next_element()?.ok_or_else(|| A::Error::custom("no name"))?;
+                let x: Num = a.next_element()?.ok_or_else(|| A::Error::custom("no number"))?;
+                // A third element is left to the general way (which ignores it).
+                match a.next_element::<serde::de::IgnoredAny>()? {
+                    None => Ok(MetricPair(name, x.0)),
+                    Some(_) => Err(A::Error::custom("more than a pair")),
+                }
+            }
+        }
+        d.deserialize_seq(Pair)
+    }
+}
+
+/// [`decode_row`] through a JSON tree: the definition of a row line.
+pub fn decode_row_tree(line: &str) -> Option<Row> {
     let v: serde_json::Value = serde_json::from_str(line).ok()?;
     let index = usize::try_from(v.get("index")?.as_u64()?).ok()?;
     let pid = u32::try_from(v.get("pid")?.as_u64()?).ok()?;
@@ -708,31 +810,42 @@ pub fn run_points(
     on_done: &(dyn Fn(&Row) + Sync),
 ) -> Result<Vec<Row>, SweepError> {
     let pid = std::process::id();
-    if let Some(l) = loaded {
-        if l.len() != indices.len() {
-            return Err(SweepError::Spec(format!("{} loaded scenarios for {} points", l.len(), indices.len())));
-        }
+    check_loaded(indices, loaded)?;
+    (0..indices.len()).into_par_iter().map(|j| run_at(plan, indices, loaded, store, on_done, j, pid)).collect()
+}
+
+/// As [`run_points`], keeping no row: each finished row is appended to `store` (and given to
+/// `on_done`) and dropped, so a sweep's memory does not grow with its points (the end of
+/// `brace sweep` reads them back from the store, [`super::sweep_files::RowIndex::folder`]).
+pub fn run_points_stored(plan: &Plan, indices: &[usize], loaded: Option<&[Scenario]>, store: &Store, on_done: &(dyn Fn(&Row) + Sync)) -> Result<(), SweepError> {
+    let pid = std::process::id();
+    check_loaded(indices, loaded)?;
+    (0..indices.len()).into_par_iter().try_for_each(|j| run_at(plan, indices, loaded, Some(store), on_done, j, pid).map(drop))
+}
+
+fn check_loaded(indices: &[usize], loaded: Option<&[Scenario]>) -> Result<(), SweepError> {
+    match loaded {
+        Some(l) if l.len() != indices.len() => Err(SweepError::Spec(format!("{} loaded scenarios for {} points", l.len(), indices.len()))),
+        _ => Ok(()),
     }
-    (0..indices.len())
-        .into_par_iter()
-        .map(|j| {
-            let i = indices[j];
-            let own;
-            let s = match loaded {
-                Some(l) => &l[j],
-                None => {
-                    own = plan.load(i)?;
-                    &own
-                }
-            };
-            let row = run_one(s, i, plan.params(i), pid)?;
-            if let Some(st) = store {
-                st.append(&row)?;
-            }
-            on_done(&row);
-            Ok(row)
-        })
-        .collect()
+}
+
+fn run_at(plan: &Plan, indices: &[usize], loaded: Option<&[Scenario]>, store: Option<&Store>, on_done: &(dyn Fn(&Row) + Sync), j: usize, pid: u32) -> Result<Row, SweepError> {
+    let i = indices[j];
+    let own;
+    let s = match loaded {
+        Some(l) => &l[j],
+        None => {
+            own = plan.load(i)?;
+            &own
+        }
+    };
+    let row = run_one(s, i, plan.params(i), pid)?;
+    if let Some(st) = store {
+        st.append(&row)?;
+    }
+    on_done(&row);
+    Ok(row)
 }
 
 /// The rows of `rows` that belong to `plan` (right index and parameters), one per index: a map
@@ -766,7 +879,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
             }
             let slot = &mut rows[r.index];
             match slot {
-                Some((d0, old)) if old.metrics != r.metrics => {
+                Some((d0, old)) if !same_metrics(&old.metrics, &r.metrics) => {
                     return Err(SweepError::Merge(format!(
                         "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
                         r.index,
@@ -802,6 +915,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
         )));
     }
     Ok((spec, rows.into_iter().map(|r| r.expect("no point missing").1).collect()))
+}
+
+/// Whether two rows' metrics are the same figures: the same names and the same bits (a NaN is the
+/// same NaN; `==` on the numbers would call every row with a NaN figure different from itself).
+pub fn same_metrics(a: &[(String, f64)], b: &[(String, f64)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits())
 }
 
 /// A single-point file's row (folders written before the row logs), if the file is complete.
@@ -842,24 +961,24 @@ fn csv_cell(v: &str) -> String {
 
 /// `sweep.json`: `{"axes": [...], "rows": [{params..., metrics...}]}`.
 pub fn to_json(axes: &[Axis], rows: &[Row]) -> serde_json::Value {
-    let rows: Vec<serde_json::Value> = rows
-        .iter()
-        .map(|r| {
-            let mut m = serde_json::Map::new();
-            for (k, v) in &r.params {
-                let val = crate::units::parse_scalar(v).map(serde_json::Value::from).unwrap_or_else(|_| v.clone().into());
-                m.insert(k.clone(), val);
-            }
-            for (k, v) in &r.metrics {
-                m.insert(k.clone(), serde_json::Value::from(*v));
-            }
-            serde_json::Value::Object(m)
-        })
-        .collect();
+    let rows: Vec<serde_json::Value> = rows.iter().map(json_row).collect();
     serde_json::json!({
         "axes": axes.iter().map(|a| serde_json::json!({"key": a.key, "values": a.values})).collect::<Vec<_>>(),
         "rows": rows,
     })
+}
+
+/// A row of sweep.json: the parameters (numbers where they read as numbers) then the metrics.
+pub fn json_row(r: &Row) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (k, v) in &r.params {
+        let val = crate::units::parse_scalar(v).map(serde_json::Value::from).unwrap_or_else(|_| v.clone().into());
+        m.insert(k.clone(), val);
+    }
+    for (k, v) in &r.metrics {
+        m.insert(k.clone(), serde_json::Value::from(*v));
+    }
+    serde_json::Value::Object(m)
 }
 
 #[cfg(test)]
@@ -941,11 +1060,14 @@ mod tests {
                 metrics: vals.iter().enumerate().map(|(k, v)| (format!("m{k}"), *v)).collect(),
                 pid,
             };
+            proptest::prop_assert_eq!(encode_row(&row), encode_row_tree(&row));
             let back = decode_row(&encode_row(&row)).unwrap();
             proptest::prop_assert_eq!(&back.params, &row.params);
             proptest::prop_assert_eq!((back.index, back.pid), (row.index, row.pid));
             let bits = |r: &Row| r.metrics.iter().map(|m| (m.0.clone(), if m.1.is_nan() { u64::MAX } else { m.1.to_bits() })).collect::<Vec<_>>();
             proptest::prop_assert_eq!(bits(&back), bits(&row));
+            let tree = decode_row_tree(&encode_row(&row)).unwrap();
+            proptest::prop_assert_eq!((bits(&tree), tree.params, tree.index, tree.pid), (bits(&back), back.params.clone(), back.index, back.pid));
         }
     }
 
@@ -989,6 +1111,31 @@ mod tests {
             assert_eq!(source, want);
         }
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_typed_row_decoder_reads_what_the_tree_reads() {
+        let row = Row { index: 3, params: vec![("a".into(), "x,\"y\"".into())], metrics: vec![("m".into(), 0.1), ("n".into(), f64::NAN), ("o".into(), -0.0)], pid: 9 };
+        let lines = [
+            encode_row(&row),
+            r#"{"index":3,"pid":9,"params":[["a","1"]],"metrics":[["m",1],["n","inf"],["o",-2],["p",1e300]],"extra":[1,{"k":null}]}"#.to_string(),
+            r#"{"index":3,"index":4,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[["m",1,2]]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[["a"]],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[["m","x"]]}"#.to_string(),
+            r#"{"index":-3,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3.0,"pid":9,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":4294967296,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"params":[],"metrics":[]}"#.to_string(),
+            r#"{"index":3,"pid":9,"params":[],"metrics":[]} x"#.to_string(),
+            r#"[3, 9, [], []]"#.to_string(),
+            r#" {"metrics":[["m","NaN"]],"params":[["a","b"]],"pid":0,"index":0} "#.to_string(),
+        ];
+        let show = |r: Option<Row>| r.map(|r| format!("{} {} {:?} {:?}", r.index, r.pid, r.params, r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>()));
+        for l in &lines {
+            assert_eq!(show(decode_row(l)), show(decode_row_tree(l)), "{l}");
+        }
+        assert_eq!(lines.iter().filter(|l| decode_row(l).is_some()).count(), 5, "rows among the lines");
     }
 
     #[test]
