@@ -27,6 +27,21 @@ pub(crate) use with_size;
 /// swaps). Returns `Err(pivot)` with the smallest pivot magnitude when the matrix is singular to
 /// working precision (relative to its largest entry).
 pub fn lu_factor(a: &mut DMatrix<f64>, perm: &mut [usize], n: usize) -> Result<(), f64> {
+    // A whole matrix of a small size (the redundant IK's (m + 3) x (m + 3)): the same loops over
+    // storage whose every index is a constant.
+    if a.nrows() == n && a.ncols() == n && perm.len() >= n {
+        let (a, perm) = (a.as_mut_slice(), &mut perm[..n]);
+        match n {
+            4 => return lu_factor_fixed::<4>(a, perm),
+            5 => return lu_factor_fixed::<5>(a, perm),
+            6 => return lu_factor_fixed::<6>(a, perm),
+            7 => return lu_factor_fixed::<7>(a, perm),
+            8 => return lu_factor_fixed::<8>(a, perm),
+            9 => return lu_factor_fixed::<9>(a, perm),
+            10 => return lu_factor_fixed::<10>(a, perm),
+            _ => {}
+        }
+    }
     let scale = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).fold(0.0f64, |m, (i, j)| m.max(a[(i, j)].abs()));
     let tiny = scale * 1e-14 * n as f64;
     for k in 0..n {
@@ -53,6 +68,43 @@ pub fn lu_factor(a: &mut DMatrix<f64>, perm: &mut [usize], n: usize) -> Result<(
             if l != 0.0 {
                 for j in k + 1..n {
                     a[(i, j)] -= l * a[(k, j)];
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`lu_factor`] of a whole `N x N` matrix (column-major `a`): the same operations in the same
+/// order, on constant indices.
+fn lu_factor_fixed<const N: usize>(a: &mut [f64], perm: &mut [usize]) -> Result<(), f64> {
+    let (a, perm) = (&mut a[..N * N], &mut perm[..N]);
+    let scale = (0..N).flat_map(|i| (0..N).map(move |j| (i, j))).fold(0.0f64, |m, (i, j)| m.max(a[j * N + i].abs()));
+    let tiny = scale * 1e-14 * N as f64;
+    for k in 0..N {
+        let (mut p, mut best) = (k, a[k * N + k].abs());
+        for i in k + 1..N {
+            if a[k * N + i].abs() > best {
+                best = a[k * N + i].abs();
+                p = i;
+            }
+        }
+        if !(best > tiny) {
+            return Err(best);
+        }
+        perm[k] = p;
+        if p != k {
+            for j in 0..N {
+                a.swap(j * N + k, j * N + p);
+            }
+        }
+        let inv = 1.0 / a[k * N + k];
+        for i in k + 1..N {
+            let l = a[k * N + i] * inv;
+            a[k * N + i] = l;
+            if l != 0.0 {
+                for j in k + 1..N {
+                    a[j * N + i] -= l * a[j * N + k];
                 }
             }
         }
