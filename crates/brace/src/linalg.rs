@@ -76,7 +76,9 @@ pub fn lu_factor(a: &mut DMatrix<f64>, perm: &mut [usize], n: usize) -> Result<(
 }
 
 /// [`lu_factor`] of a whole `N x N` matrix (column-major `a`): the same operations in the same
-/// order, on constant indices.
+/// order, on constant indices. A copy of the loops, not a shared `#[inline(always)]` body: one
+/// body for both (tried) made the redundant IK's factorisations 57 M instructions in a 0.5 s UR5
+/// run, against 36 M for this copy and 51 M for the matrix-indexed loops alone.
 fn lu_factor_fixed<const N: usize>(a: &mut [f64], perm: &mut [usize]) -> Result<(), f64> {
     let (a, perm) = (&mut a[..N * N], &mut perm[..N]);
     let scale = (0..N).flat_map(|i| (0..N).map(move |j| (i, j))).fold(0.0f64, |m, (i, j)| m.max(a[j * N + i].abs()));
