@@ -476,6 +476,52 @@ mod tests {
         }
     }
 
+    /// The bound that lets `eval` skip the eigen-decomposition: the least eigenvalue of a Gram
+    /// matrix `sum c c^T` is at least `4 det / tr^2`, over random, nearly rank-deficient and
+    /// badly scaled ones; and the skip does not change a solve's sigma_min.
+    #[test]
+    fn least_eigenvalue_bound_holds_and_the_skip_keeps_sigma_min() {
+        let mut rng = Rng(0x2545f4914f6cdd1d);
+        for trial in 0..20_000 {
+            let cols = 1 + trial % 6;
+            let scale = 10f64.powf(rng.range(-3.0, 1.0));
+            let flat = if trial % 3 == 0 { rng.range(0.0, 1e-3) } else { 1.0 };
+            let mut a = Mat3::zeros();
+            for _ in 0..cols {
+                let c = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), flat * rng.range(-1.0, 1.0)) * scale;
+                a += c * c.transpose();
+            }
+            let (s, u) = least_eigen(&a);
+            let bound = 4.0 * a.determinant() / (a.trace() * a.trace());
+            assert!(s >= bound - 1e-12 * a.norm(), "trial {trial}: least eigenvalue {s} below the bound {bound}");
+            assert!((a * u - u * s).norm() <= 1e-12 * a.norm() + 1e-300, "trial {trial}: not an eigenvector");
+        }
+        // Along a path the solves report the least singular value of the free joints' Jacobian
+        // at their solution, whichever evaluations skipped it.
+        let model = arm7();
+        let mut data = Data::new(&model);
+        let mut ik = RedundantIk::new(&model, 3..7, 6, POINT, RedundantOptions::default()).unwrap();
+        let rest = DVector::from_vec(vec![0.3, 0.6, -0.2, 1.1, 0.2, -0.4, 0.3]);
+        let mut q = rest.clone();
+        forward_kinematics(&model, &mut data, &q);
+        let start = point_position(&data, 6, &POINT);
+        let mut skipped = 0;
+        for k in 0..40 {
+            let t = k as f64 * 0.05;
+            let x = start + Vec3::new(0.05 * (t.cos() - 1.0), 0.05 * t.sin(), 0.02 * t);
+            let sol = ik.solve(&model, &mut data, &mut q, &rest, &x);
+            // Near sigma = 0.02 the damping is on and leaves a residual; converged either way.
+            assert!(sol.converged, "step {k}: {sol:?}");
+            skipped += usize::from(sol.sigma_min > 0.021);
+            point_jacobian(&model, &mut data, 6, &POINT);
+            let (s, _) = least_eigen(&ik.hand_gram(&data));
+            assert_eq!(sol.sigma_min, s.sqrt(), "step {k}");
+        }
+        // Both kinds of solve occur: damped ones, and ones well clear of the threshold (where
+        // the evaluations may skip the decomposition).
+        assert!(skipped > 0 && skipped < 40, "{skipped} of 40 solves well clear of the damping");
+    }
+
     fn arm7() -> Model {
         load_robot(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/robots/arm7.urdf")).unwrap()
     }

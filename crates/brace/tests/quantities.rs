@@ -139,3 +139,40 @@ fn typed_columns_and_headers_agree_on_a_run() {
     let w = rec.series(Quantity::ExternalWork);
     assert!(w.iter().all(|x| x.is_finite()) && w[0] == 0.0);
 }
+
+/// The PD controller samples its hand path once per time (RK4's middle stages share one): a
+/// repeated time gives the same inputs as a fresh controller's, and after its path is changed,
+/// `reset` (which every run calls first) makes it follow the new path, not the cached sample.
+#[test]
+fn the_controllers_path_sample_is_reused_only_within_a_run() {
+    use brace::control::Controller;
+    use brace::trajectory::Path;
+    use nalgebra::DVector;
+    let s = load("scenarios/paper/sec4.1-braced.toml", &[]);
+    let model = &s.model;
+    let n = model.nv();
+    let (q, qd, i) = (s.q0.clone(), DVector::from_element(n, 0.1), DVector::zeros(n));
+    let inputs = |c: &mut brace::control::PdVoltage, t: f64| {
+        let mut u = DVector::zeros(n);
+        c.input(model, t, &q, &qd, &i, &mut u);
+        u
+    };
+    let mut c = s.controller();
+    let first = inputs(&mut c, 0.37);
+    assert_eq!(inputs(&mut c, 0.37), first, "the cached sample gives the same inputs");
+    assert_eq!(inputs(&mut s.controller(), 0.37), first, "and the same as a fresh controller");
+    assert!(inputs(&mut c, 0.38) != first, "another time samples again");
+    // A smaller circle: after reset the inputs at 0.37 are those of a fresh controller on it.
+    let smaller = match c.path.clone() {
+        Path::Circle { center, radius, period, phase, normal, start } => Path::Circle { center, radius: 0.5 * radius, period, phase, normal, start },
+        other => panic!("the scenario's path is a circle, not {other:?}"),
+    };
+    let _ = inputs(&mut c, 0.37);
+    c.path = smaller.clone();
+    c.reset();
+    let mut fresh = s.controller();
+    fresh.path = smaller;
+    let after = inputs(&mut c, 0.37);
+    assert_eq!(after, inputs(&mut fresh, 0.37));
+    assert!(after != first, "the new path moves the target");
+}
