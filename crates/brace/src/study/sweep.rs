@@ -1138,6 +1138,50 @@ mod tests {
         assert_eq!(lines.iter().filter(|l| decode_row(l).is_some()).count(), 5, "rows among the lines");
     }
 
+    /// Hostile row logs: random byte edits of a valid line (deletions, insertions of JSON's
+    /// structural characters and digits, truncations) never panic, and the direct decoder
+    /// agrees with the JSON-tree one on every one of them, row or not.
+    #[test]
+    fn mutated_row_lines_decode_as_the_tree_decodes_them() {
+        let row = Row {
+            index: 12,
+            pid: 77,
+            params: vec![("brace.x".into(), "0.5".into()), ("path.radius".into(), "0.25".into())],
+            metrics: vec![("eta".into(), 0.083), ("e_sum".into(), -1.5e-3), ("n".into(), f64::NAN), ("big".into(), f64::INFINITY)],
+        };
+        let base = encode_row(&row).into_bytes();
+        let alphabet = b"{}[]\",:-.0123456789eEnaiNf \\t";
+        let mut seed = 0x853c49e6748fea9bu64;
+        let mut next = |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        let show = |r: Option<Row>| r.map(|r| format!("{} {} {:?} {:?}", r.index, r.pid, r.params, r.metrics.iter().map(|m| (m.0.clone(), m.1.to_bits())).collect::<Vec<_>>()));
+        let mut rows = 0;
+        for _ in 0..20_000 {
+            let mut line = base.clone();
+            for _ in 0..1 + next(3) {
+                let at = next(line.len() + 1);
+                match next(4) {
+                    0 if at < line.len() => {
+                        line.remove(at);
+                    }
+                    1 => line.insert(at, alphabet[next(alphabet.len())]),
+                    2 if at < line.len() => line[at] = alphabet[next(alphabet.len())],
+                    _ => line.truncate(at),
+                }
+            }
+            let Ok(text) = String::from_utf8(line) else { continue };
+            let direct = decode_row(&text);
+            rows += usize::from(direct.is_some());
+            assert_eq!(show(direct), show(decode_row_tree(&text)), "{text}");
+        }
+        // Some edits leave a row (a digit changed), most do not: both kinds were checked.
+        assert!(rows > 100 && rows < 19_000, "{rows} of the edited lines are rows");
+    }
+
     #[test]
     fn the_row_log_keeps_complete_lines_and_ignores_a_torn_one() {
         let dir = std::env::temp_dir().join(format!("brace-store-{}", std::process::id()));
