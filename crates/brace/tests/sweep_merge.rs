@@ -6,7 +6,7 @@
 //! (shuffled, split over several logs, torn last lines, foreign lines, a single-point file of the
 //! older layout, duplicates across folders, rows with fewer or more metrics, NaN and infinities).
 
-use brace::study::sweep::{done_rows, encode_row, merge, point_path, read_rows, to_csv, to_json, Axis, Plan, Row, Shard, Spec};
+use brace::study::sweep::{done_rows, encode_row, label, point_path, read_rows, same_metrics, to_csv, to_json, Axis, Plan, Row, Shard, Spec, SweepError};
 use brace::study::sweep_files::{write_sweep_files, Extra, Loc, RowIndex, SlotTable};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -147,6 +147,64 @@ fn folders(root: &Path, n0: usize, m: usize, n: usize) -> (Plan, Vec<PathBuf>) {
     std::fs::write(point_path(&dups, legacy), serde_json::to_string(&row(&plan, legacy, 8)).unwrap()).unwrap();
     dirs.push(dups);
     (plan, dirs)
+}
+
+/// The in-memory merge (the library's before the streaming one), the reference here: merge
+/// shard folders into the rows of the whole sweep, in order. Refuses folders of different
+/// sweeps (naming the folder and what differs), rows that disagree between two folders, and
+/// missing points (naming them and the shard that should hold them).
+fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
+    let first = dirs.first().ok_or_else(|| SweepError::Merge("nothing to merge: give the shard folders".into()))?;
+    let spec = Spec::read(first)?;
+    let plan = spec.plan()?;
+    let mut rows: Vec<Option<(usize, Row)>> = vec![None; plan.total()];
+    for (d, dir) in dirs.iter().enumerate() {
+        let s = Spec::read(dir)?;
+        if let Some(why) = spec.difference(&s) {
+            return Err(SweepError::Merge(format!("{} is not a part of the same sweep as {}: {why}", dir.display(), first.display())));
+        }
+        for r in read_rows(dir)? {
+            if r.index >= plan.total() || r.params != plan.params(r.index) {
+                return Err(SweepError::Merge(format!("{}: a row for point {} ({}) that is not that point of the sweep", dir.display(), r.index, label(&r.params))));
+            }
+            let slot = &mut rows[r.index];
+            match slot {
+                Some((d0, old)) if !same_metrics(&old.metrics, &r.metrics) => {
+                    return Err(SweepError::Merge(format!(
+                        "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
+                        r.index,
+                        label(&r.params),
+                        dirs[*d0].display(),
+                        dir.display()
+                    )));
+                }
+                Some(_) => {}
+                None => *slot = Some((d, r)),
+            }
+        }
+    }
+    let missing: Vec<usize> = (0..plan.total()).filter(|&k| rows[k].is_none()).collect();
+    if !missing.is_empty() {
+        let n = spec.shard.unwrap_or(Shard::WHOLE).count;
+        let mut shards: Vec<String> = missing.iter().map(|&k| format!("{}/{n}", k % n + 1)).collect();
+        shards.dedup();
+        shards.sort();
+        shards.dedup();
+        let named: Vec<String> = missing.iter().take(10).map(|&k| format!("{k} ({})", label(&plan.params(k)))).collect();
+        return Err(SweepError::Merge(format!(
+            "{} of {} points are missing: {}{}; they belong to shard{} {} (of the {n} parts of {}): run or finish {} (`brace sweep ... --shard {} --out DIR`) and merge again",
+            missing.len(),
+            plan.total(),
+            named.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" },
+            if shards.len() > 1 { "s" } else { "" },
+            shards.join(", "),
+            first.display(),
+            if shards.len() > 1 { "them" } else { "it" },
+            shards[0],
+        )));
+    }
+    Ok((spec, rows.into_iter().map(|r| r.expect("no point missing").1).collect()))
 }
 
 /// The files of the in-memory merge: sweep.csv, sweep.json and the merged row log.

@@ -80,18 +80,6 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
-/// `sin x` (see [`sin_cos`]).
-#[inline(always)]
-pub fn sin(x: f64) -> f64 {
-    sin_cos(x).0
-}
-
-/// `cos x` (see [`sin_cos`]).
-#[inline(always)]
-pub fn cos(x: f64) -> f64 {
-    sin_cos(x).1
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

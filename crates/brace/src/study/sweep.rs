@@ -860,63 +860,6 @@ pub fn done_rows(plan: &Plan, rows: Vec<Row>) -> std::collections::HashMap<usize
     done
 }
 
-/// Merge shard folders into the rows of the whole sweep, in order. Refuses folders of different
-/// sweeps (naming the folder and what differs), rows that disagree between two folders, and
-/// missing points (naming them and the shard that should hold them).
-pub fn merge(dirs: &[PathBuf]) -> Result<(Spec, Vec<Row>), SweepError> {
-    let first = dirs.first().ok_or_else(|| SweepError::Merge("nothing to merge: give the shard folders".into()))?;
-    let spec = Spec::read(first)?;
-    let plan = spec.plan()?;
-    let mut rows: Vec<Option<(usize, Row)>> = vec![None; plan.total()];
-    for (d, dir) in dirs.iter().enumerate() {
-        let s = Spec::read(dir)?;
-        if let Some(why) = spec.difference(&s) {
-            return Err(SweepError::Merge(format!("{} is not a part of the same sweep as {}: {why}", dir.display(), first.display())));
-        }
-        for r in read_rows(dir)? {
-            if r.index >= plan.total() || r.params != plan.params(r.index) {
-                return Err(SweepError::Merge(format!("{}: a row for point {} ({}) that is not that point of the sweep", dir.display(), r.index, label(&r.params))));
-            }
-            let slot = &mut rows[r.index];
-            match slot {
-                Some((d0, old)) if !same_metrics(&old.metrics, &r.metrics) => {
-                    return Err(SweepError::Merge(format!(
-                        "point {} ({}) differs between {} and {}: were they run by different versions of brace?",
-                        r.index,
-                        label(&r.params),
-                        dirs[*d0].display(),
-                        dir.display()
-                    )));
-                }
-                Some(_) => {}
-                None => *slot = Some((d, r)),
-            }
-        }
-    }
-    let missing: Vec<usize> = (0..plan.total()).filter(|&k| rows[k].is_none()).collect();
-    if !missing.is_empty() {
-        let n = spec.shard.unwrap_or(Shard::WHOLE).count;
-        let mut shards: Vec<String> = missing.iter().map(|&k| format!("{}/{n}", k % n + 1)).collect();
-        shards.dedup();
-        shards.sort();
-        shards.dedup();
-        let named: Vec<String> = missing.iter().take(10).map(|&k| format!("{k} ({})", label(&plan.params(k)))).collect();
-        return Err(SweepError::Merge(format!(
-            "{} of {} points are missing: {}{}; they belong to shard{} {} (of the {n} parts of {}): run or finish {} (`brace sweep ... --shard {} --out DIR`) and merge again",
-            missing.len(),
-            plan.total(),
-            named.join(", "),
-            if missing.len() > 10 { ", ..." } else { "" },
-            if shards.len() > 1 { "s" } else { "" },
-            shards.join(", "),
-            first.display(),
-            if shards.len() > 1 { "them" } else { "it" },
-            shards[0],
-        )));
-    }
-    Ok((spec, rows.into_iter().map(|r| r.expect("no point missing").1).collect()))
-}
-
 /// Whether two rows' metrics are the same figures: the same names and the same bits (a NaN is the
 /// same NaN; `==` on the numbers would call every row with a NaN figure different from itself).
 pub fn same_metrics(a: &[(String, f64)], b: &[(String, f64)]) -> bool {
@@ -937,26 +880,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     std::fs::rename(&tmp, path).map_err(|e| failed("renaming", e))
 }
 
-/// `sweep.csv`: one row per point, parameters then metrics.
+/// `sweep.csv`: one row per point, parameters then metrics (each line as
+/// [`super::sweep_files::csv_line`] writes it).
 pub fn to_csv(axes: &[Axis], rows: &[Row]) -> String {
     let mut out = String::new();
     let metric_names: Vec<String> = rows.iter().max_by_key(|r| r.metrics.len()).map(|r| r.metrics.iter().map(|m| m.0.clone()).collect()).unwrap_or_default();
     let header: Vec<String> = axes.iter().map(|a| a.key.clone()).chain(metric_names.iter().cloned()).collect();
     out.push_str(&header.join(","));
     out.push('\n');
+    let mut line = String::new();
     for r in rows {
-        let mut cells: Vec<String> = r.params.iter().map(|(_, v)| csv_cell(v)).collect();
-        for m in &metric_names {
-            cells.push(r.metrics.iter().find(|x| &x.0 == m).map(|x| format!("{:?}", x.1)).unwrap_or_default());
-        }
-        out.push_str(&cells.join(","));
-        out.push('\n');
+        super::sweep_files::csv_line(r, &metric_names, &mut line);
+        out.push_str(&line);
     }
     out
-}
-
-fn csv_cell(v: &str) -> String {
-    if v.contains(',') || v.contains('"') { format!("\"{}\"", v.replace('"', "\"\"")) } else { v.to_string() }
 }
 
 /// `sweep.json`: `{"axes": [...], "rows": [{params..., metrics...}]}`.

@@ -349,7 +349,7 @@ pub struct RowIndex {
 
 impl RowIndex {
     /// Index the shard folders `dirs` of one sweep, with the checks and messages of
-    /// [`super::sweep::merge`] in the same order: folders of different sweeps (the folder and what
+    /// the in-memory merge it replaced (kept as the reference of `tests/sweep_merge.rs`) in the same order: folders of different sweeps (the folder and what
     /// differs), rows that are not points of the sweep, rows that disagree between two folders,
     /// missing points (how many, the first ten, and their shards). The first row of a point (in
     /// folder order, then log name, then line) is the one kept. The table's file is made in
@@ -433,7 +433,7 @@ impl RowIndex {
         Ok(RowIndex { table: SlotTable::with_cache(scratch, len, cached)?, files: Vec::new(), header: Header::default(), shard, total: len, rows_held: 0 })
     }
 
-    /// Refuse missing points as [`super::sweep::merge`] does (`n`: the shard count of the first
+    /// Refuse missing points as the in-memory merge did (`n`: the shard count of the first
     /// folder, `first`: its name).
     fn missing(&mut self, plan: &Plan, n: usize, first: &str) -> Result<(), SweepError> {
         let (mut count, mut named, mut shards) = (0usize, Vec::new(), BTreeSet::new());
